@@ -1,0 +1,38 @@
+"""stickslip: bifurcation atlases of a two-degree-of-freedom stick-slip friction oscillator.
+
+Importing the package fixes two process-wide numba settings before numba is loaded:
+
+* the on-disk cache goes to a directory keyed by a hash of this package's sources
+  (``NUMBA_CACHE_DIR``), because numba re-validates a cached kernel against its own file only,
+  not against the kernels it calls in other modules; an edit anywhere therefore starts a
+  fresh cache instead of running stale machine code;
+* under an MPI launcher one numba thread per rank, so ranks do not oversubscribe cores.
+"""
+import hashlib
+import os
+from pathlib import Path
+
+__version__ = "0.1.0"
+
+
+def _source_hash():
+    h = hashlib.sha1(__version__.encode())
+    root = Path(__file__).parent
+    for path in sorted(root.rglob("*.py")):
+        h.update(path.relative_to(root).as_posix().encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()[:16]
+
+
+if "NUMBA_CACHE_DIR" not in os.environ:
+    _base = os.environ.get("STICKSLIP_CACHE") or os.path.join(
+        os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache"), "stickslip")
+    os.environ["NUMBA_CACHE_DIR"] = os.path.join(_base, "numba-" + _source_hash())
+if any(k in os.environ for k in ("PMI_RANK", "PMI_SIZE", "OMPI_COMM_WORLD_SIZE", "MPI_LOCALNRANKS", "SLURM_STEP_ID")):
+    os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+
+
+def open_atlas(path):
+    """Open an atlas as an ``xarray.Dataset`` with the regimes decoded (see ``atlas``)."""
+    from .atlas import open_atlas as _open
+    return _open(path)

@@ -1,0 +1,42 @@
+"""Integrators: explicit Runge-Kutta methods as tableaus, the Rosenbrock family, one step-size
+controller, one dense-output routine, one driver; the event-driven exact model beside them.
+
+``METHODS`` maps a user-facing name to how the driver runs it.
+"""
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import layout
+from .tableaus import DP5, RK4, Tableau
+
+
+@dataclass(frozen=True)
+class Method:
+    name: str
+    tableau: Tableau
+    family: int
+    controller: int
+    summary: str
+
+    @property
+    def q(self):
+        """Exponent base of the controller: the error estimate's order plus one."""
+        t = self.tableau
+        return float(min(t.order, t.error_order) + 1) if t.error_order else float(t.order + 1)
+
+
+METHODS = {
+    "dp5": Method("dp5", DP5, layout.FAMILY_ERK, layout.CTRL_PI,
+                  "Dormand-Prince 5(4), PI step control, 4th-order dense output (default)"),
+    "rk4": Method("rk4", RK4, layout.FAMILY_ERK, layout.CTRL_FIXED,
+                  "classical Runge-Kutta 4, fixed step h (settings.h)"),
+    "paper": Method("paper", RK4, layout.FAMILY_ERK, layout.CTRL_PAPER,
+                    "the paper's scheme: RK4 with the increment rule of Eqs. (11)-(12), delta = rtol"),
+}
+
+
+def tableau_arrays(method):
+    t = method.tableau
+    return (np.ascontiguousarray(t.A), np.ascontiguousarray(t.b), np.ascontiguousarray(t.c),
+            np.ascontiguousarray(t.e), np.ascontiguousarray(t.P, dtype=np.float64).reshape(t.P.shape))

@@ -1,0 +1,58 @@
+"""Error norm and step-size control, written once for every adaptive method.
+
+The norm is Hairer's weighted RMS over the controlled components,
+``err = sqrt(mean((e_i / (atol + rtol * max(|y_i|, |y_new_i|)))^2))`` (Hairer, Norsett &
+Wanner, Solving ODEs I, 1993, Eq. II.4.11). Controlled are the state and, by default, the
+tangent vectors: with the state alone controlled the tangent dynamics of a sticking mass are
+integrated far outside their stability region and lambda1 comes out wrong by orders of
+magnitude (SPEC, numerical pitfalls).
+"""
+import math
+
+import numba as nb
+
+from . import layout as L
+
+SAFETY = 0.9
+FAC_MIN = 0.2       # largest shrink per step
+FAC_MAX = 10.0      # largest growth per step
+PI_BETA = 0.04      # Gustafsson's PI term as in DOPRI5
+
+
+@nb.njit(cache=True)
+def error_norm(err_vec, z_old, z_new, n_controlled, rtol, atol):
+    s = 0.0
+    for i in range(n_controlled):
+        sc = atol + rtol * max(abs(z_old[i]), abs(z_new[i]))
+        r = err_vec[i] / sc
+        s += r * r
+    return math.sqrt(s / n_controlled)
+
+
+@nb.njit(cache=True)
+def pi_factor(err, err_old, q, accepted):
+    """Step factor h_new/h of the PI controller (Gustafsson 1991; Hairer & Wanner's DOPRI5).
+
+    q is the order of the error estimate plus one. A rejected step uses the plain I-controller
+    so that repeated rejections shrink the step geometrically.
+    """
+    if err == 0.0:
+        return FAC_MAX
+    expo = 1.0 / q - 0.75 * PI_BETA
+    if accepted:
+        fac = SAFETY * err ** (-expo) * err_old ** PI_BETA
+    else:
+        fac = SAFETY * err ** (-1.0 / q)
+    return min(FAC_MAX, max(FAC_MIN, fac))
+
+
+@nb.njit(cache=True)
+def paper_factor(increment, delta):
+    """The paper's rule, Eqs. (11)-(12): h_new = 0.95 h (delta/dy)^0.25 if dy < delta (accept),
+    else 0.95 h (delta/dy)^0.2 (reject and redo). dy is the largest change of a state
+    component over the step, delta the bound (our rtol). Growth is capped at FAC_MAX."""
+    if increment == 0.0:
+        return FAC_MAX
+    if increment < delta:
+        return min(FAC_MAX, 0.95 * (delta / increment) ** 0.25)
+    return max(FAC_MIN, 0.95 * (delta / increment) ** 0.2)

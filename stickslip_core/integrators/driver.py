@@ -1,0 +1,287 @@
+"""The integration driver: steps, step control, sections, re-orthonormalisation, accumulators.
+
+``advance`` integrates the extended system (state, m tangent vectors, divergence integral)
+from t0 to t1 with any step family and controller, and on every accepted step
+
+* locates crossings of the section ``x[k] = c`` on the dense output (Illinois root finding on
+  the interpolant, so each crossing is as accurate as the integrator; a double crossing inside
+  one step is caught by sampling where the section coordinate turns back);
+* re-orthonormalises the tangent vectors by modified Gram-Schmidt and adds log r_kk to the
+  accumulators (QR every step: while a mass sticks the tangent dynamics contract at rates of
+  1e2..1e4, and a coarser schedule lets the vectors collapse; Benettin et al. 1980, Shimada &
+  Nagashima 1979);
+* accumulates the time each friction contact spends with |w| below the stick threshold.
+
+It is called in segments by ``lyapunov``/``point`` (transient, then blocks of the averaging
+time), carrying its controller state in ``cstate``; it never raises and returns a status code.
+"""
+import math
+
+import numba as nb
+import numpy as np
+
+from ..systems import kernels as sysk
+from . import layout as L
+from .control import error_norm, paper_factor, pi_factor
+from .dense import dense_component, dense_state
+from .erk import erk_step
+from .rosenbrock import ros_step
+from .variational import extended_rhs, tangent_rhs
+
+_EPS_T = 4.0 * 2.220446049250313e-16
+
+
+@nb.njit(cache=True)
+def _initial_step(sid, p, z, K0, n, q, rtol, atol, hmax, work, f1):
+    """Starting step of Hairer et al. (1993, II.4) from the state part."""
+    d0 = 0.0
+    d1 = 0.0
+    for i in range(n):
+        sc = atol + rtol * abs(z[i])
+        d0 += (z[i] / sc) ** 2
+        d1 += (K0[i] / sc) ** 2
+    d0 = math.sqrt(d0 / n)
+    d1 = math.sqrt(d1 / n)
+    h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
+    h0 = min(h0, hmax)
+    for i in range(n):
+        work[i] = z[i] + h0 * K0[i]
+    sysk.rhs(sid, work[:n], p, f1)
+    d2 = 0.0
+    for i in range(n):
+        sc = atol + rtol * abs(z[i])
+        d2 += ((f1[i] - K0[i]) / sc) ** 2
+    d2 = math.sqrt(d2 / n) / h0
+    if max(d1, d2) <= 1e-15:
+        h1 = max(1e-6, h0 * 1e-3)
+    else:
+        h1 = (0.01 / max(d1, d2)) ** (1.0 / q)
+    return min(100.0 * h0, h1, hmax)
+
+
+@nb.njit(cache=True)
+def _locate(k, c, ta, tb, ga, gb, h, z0, z1, K, s, P):
+    """Root of the interpolant's component k minus c in [ta, tb] (Illinois method)."""
+    side = 0
+    tr = ta
+    for _ in range(100):
+        tr = (ta * gb - tb * ga) / (gb - ga)
+        gr = dense_component(k, tr, h, z0, z1, K, s, P) - c
+        if gr == 0.0 or (tb - ta) < 1e-15:
+            break
+        if gr * gb > 0.0:
+            tb, gb = tr, gr
+            if side == -1:
+                ga *= 0.5
+            side = -1
+        else:
+            ta, ga = tr, gr
+            if side == 1:
+                gb *= 0.5
+            side = 1
+    return tr
+
+
+@nb.njit(cache=True)
+def _record(theta, t, h, z0, z1, K, s, P, n, poinc, stats):
+    stats[L.N_CROSSINGS] += 1
+    j = stats[L.N_STORED]
+    if j < poinc.shape[0]:
+        poinc[j, 0] = t + theta * h
+        dense_state(theta, h, z0, z1, K, s, P, n, poinc[j, 1:])
+        stats[L.N_STORED] = j + 1
+
+
+@nb.njit(cache=True)
+def _wanted(ga, gb, direction):
+    if direction == L.DIR_DOWN:
+        return ga > 0.0 and gb <= 0.0
+    if direction == L.DIR_UP:
+        return ga < 0.0 and gb >= 0.0
+    return (ga > 0.0 and gb <= 0.0) or (ga < 0.0 and gb >= 0.0)
+
+
+@nb.njit(cache=True)
+def _sections(k, c, direction, t, h, z0, z1, K, s, P, n, poinc, stats):
+    g0 = z0[k] - c
+    g1 = z1[k] - c
+    if g0 * g1 > 0.0 and K[0, k] * K[s, k] < 0.0:
+        # The coordinate turns back inside the step: split at the sampled midpoint so that a
+        # pair of crossings within one step is not missed.
+        gm = dense_component(k, 0.5, h, z0, z1, K, s, P) - c
+        if gm * g0 < 0.0:
+            if _wanted(g0, gm, direction):
+                _record(_locate(k, c, 0.0, 0.5, g0, gm, h, z0, z1, K, s, P), t, h, z0, z1, K, s, P, n, poinc, stats)
+            if _wanted(gm, g1, direction):
+                _record(_locate(k, c, 0.5, 1.0, gm, g1, h, z0, z1, K, s, P), t, h, z0, z1, K, s, P, n, poinc, stats)
+        return
+    if _wanted(g0, g1, direction):
+        theta = 1.0 if g1 == 0.0 else _locate(k, c, 0.0, 1.0, g0, g1, h, z0, z1, K, s, P)
+        _record(theta, t, h, z0, z1, K, s, P, n, poinc, stats)
+
+
+@nb.njit(cache=True)
+def orthonormalise(z, n, m, acc, accumulate):
+    """Modified Gram-Schmidt on the tangent vectors in z; adds log r_kk to acc[ACC_LOG0 + k].
+    Returns False if a vector has collapsed to zero or is not finite."""
+    for k in range(m):
+        bk = n + k * n
+        for j in range(k):
+            bj = n + j * n
+            d = 0.0
+            for i in range(n):
+                d += z[bj + i] * z[bk + i]
+            for i in range(n):
+                z[bk + i] -= d * z[bj + i]
+        r = 0.0
+        for i in range(n):
+            r += z[bk + i] * z[bk + i]
+        r = math.sqrt(r)
+        if not (r > 0.0 and math.isfinite(r)):
+            return False
+        if accumulate:
+            acc[L.ACC_LOG0 + k] += math.log(r)
+        for i in range(n):
+            z[bk + i] /= r
+    return True
+
+
+@nb.njit(cache=True)
+def advance(sid, p, A, b, c, e, P, q, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats, cstate):
+    """Integrate the extended system z from t0 to t1. Returns (status, t reached).
+
+    sid: system id; p: parameter vector; (A, b, c, e, P): tableau, q: error order + 1 (the
+    Rosenbrock family takes its coefficients in the same arrays, see ``rosenbrock``); cfg,
+    icfg: settings (``layout``); z: extended state (x, v_1..v_m, tau), updated in place;
+    accumulate: whether this segment counts (sections, logs, stick times, divergence);
+    acc, poinc, stats, cstate: accumulators, Poincare buffer (rows t, x), counters and
+    controller state, all updated in place.
+    """
+    n = poinc.shape[1] - 1
+    m = icfg[L.N_TANGENT]
+    family = icfg[L.FAMILY]
+    ctrl = icfg[L.CONTROLLER]
+    need_div = icfg[L.NEED_DIVERGENCE] != 0
+    sec_k = icfg[L.SECTION_INDEX]
+    sec_dir = icfg[L.SECTION_DIRECTION]
+    sec_c = cfg[L.SECTION_VALUE]
+    n_ctl = n * (1 + m) if icfg[L.TANGENT_IN_ERROR] != 0 else n
+    rtol = cfg[L.RTOL]
+    atol = cfg[L.ATOL]
+    hmax = cfg[L.H_MAX]
+    stick_thr = cfg[L.STICK_THRESHOLD]
+    escape = cfg[L.ESCAPE_NORM]
+    s = b.size
+    N = z.size
+
+    K = np.empty((s + 1, N))
+    z_new = np.empty(N)
+    z_tmp = np.empty(N)
+    err = np.empty(N)
+    J = np.zeros((n, n))
+    W = np.empty((s + 1, N))     # Rosenbrock stage increments
+    LU = np.empty((n, n))
+    piv = np.empty(n, dtype=np.int64)
+    w = np.empty(2)
+    counts = np.zeros(2, dtype=np.int64)  # rhs, jac evaluations in this call
+
+    z[N - 1] = 0.0
+    counts[1] += extended_rhs(sid, p, z, n, m, need_div, K[0], J)
+    counts[0] += 1
+    if ctrl == L.CTRL_FIXED:
+        h = cfg[L.H_FIXED]
+    else:
+        h = cstate[L.C_H]
+        if not h > 0.0:
+            h = cfg[L.H_INIT]
+            if not h > 0.0:
+                h = _initial_step(sid, p, z, K[0], n, q, rtol, atol, hmax, z_tmp, err[:n])
+                counts[0] += 1
+    err_old = cstate[L.C_ERR_OLD] if cstate[L.C_ERR_OLD] > 0.0 else 1e-4
+    t = t0
+    status = L.OK
+    last_nonfinite = False
+    while t < t1:
+        if stats[L.N_STEPS] >= icfg[L.MAX_STEPS]:
+            status = L.MAX_STEPS_REACHED
+            break
+        h = min(h, hmax)
+        final = h >= t1 - t
+        if final:
+            h_try = t1 - t
+        else:
+            h_try = h
+        if h_try < max(cfg[L.H_MIN], _EPS_T * abs(t)) and not final:
+            status = L.NONFINITE if last_nonfinite else L.STEP_UNDERFLOW
+            break
+
+        if family == L.FAMILY_ERK:
+            erk_step(sid, p, z, h_try, A, b, e, n, m, need_div, K, z_new, z_tmp, err, J, counts)
+        else:
+            ros_step(sid, p, z, h_try, A, b, c, e, n, m, need_div, K, W, z_new, z_tmp, err, J, LU, piv, counts)
+            stats[L.N_DECOMP] += 1
+        stats[L.N_STEPS] += 1
+
+        finite = True
+        for r in range(n_ctl):
+            if not math.isfinite(z_new[r]):
+                finite = False
+                break
+        if ctrl == L.CTRL_FIXED:
+            accepted = finite
+            fac = 1.0
+        elif ctrl == L.CTRL_PAPER:
+            incr = 0.0
+            for r in range(n):
+                incr = max(incr, abs(z_new[r] - z[r]))
+            accepted = finite and incr < rtol
+            fac = paper_factor(incr, rtol) if finite else 0.1
+        else:
+            en = error_norm(err, z, z_new, n_ctl, rtol, atol) if finite else math.inf
+            finite = finite and math.isfinite(en)
+            accepted = finite and en <= 1.0
+            fac = pi_factor(en, err_old, q, accepted) if finite else 0.1
+            if accepted:
+                err_old = max(en, 1e-4)
+        if not accepted:
+            last_nonfinite = not finite
+            stats[L.N_REJECTED] += 1
+            if ctrl == L.CTRL_FIXED:
+                status = L.NONFINITE
+                break
+            h = h_try * fac
+            continue
+        last_nonfinite = False
+
+        if sec_k >= 0 and accumulate:
+            _sections(sec_k, sec_c, sec_dir, t, h_try, z, z_new, K, s, P, n, poinc, stats)
+        if accumulate:
+            nc = sysk.slip_velocities(sid, z_new[:n], p, w)
+            for i in range(nc):
+                if abs(w[i]) < stick_thr:
+                    acc[L.ACC_STICK0 + i] += h_try
+            acc[L.ACC_TIME] += h_try
+        t = t1 if final else t + h_try
+        for r in range(N):
+            z[r] = z_new[r]
+            K[0, r] = K[s, r]
+        big = 0.0
+        for r in range(n):
+            big = max(big, abs(z[r]))
+        if big > escape:
+            status = L.ESCAPED
+            break
+        if m > 0:
+            if not orthonormalise(z, n, m, acc, accumulate):
+                status = L.NONFINITE
+                break
+            tangent_rhs(J, z, n, m, K[0])   # J is the Jacobian at z (last evaluation)
+        if ctrl != L.CTRL_FIXED:
+            h = h_try * fac if not final else max(h, h_try * fac)
+    if accumulate:
+        acc[L.ACC_TRACE] += z[N - 1]
+    cstate[L.C_H] = h
+    cstate[L.C_ERR_OLD] = err_old
+    stats[L.N_RHS] += counts[0]
+    stats[L.N_JAC] += counts[1]
+    return status, t

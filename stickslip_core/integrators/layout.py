@@ -1,0 +1,31 @@
+"""Positions in the plain arrays that carry settings, counters and accumulators in and out of
+the kernels. Python fills and reads them by these names only, so the two sides cannot drift.
+"""
+
+# Float settings, cfg[...]
+(RTOL, ATOL, H_INIT, H_MAX, H_MIN, ESCAPE_NORM, SECTION_VALUE, STICK_THRESHOLD, H_FIXED,
+ N_CFG) = range(10)
+
+# Integer settings, icfg[...]
+(N_TANGENT, MAX_STEPS, SECTION_INDEX, SECTION_DIRECTION, TANGENT_IN_ERROR, CONTROLLER, FAMILY,
+ NEED_DIVERGENCE, N_ICFG) = range(9)
+
+# Controllers
+CTRL_PI, CTRL_FIXED, CTRL_PAPER = 0, 1, 2
+# Step families
+FAMILY_ERK, FAMILY_ROSENBROCK = 0, 1
+# Section directions (SECTION_INDEX < 0 disables sections)
+DIR_DOWN, DIR_UP, DIR_BOTH = -1, 1, 0
+
+# Counters, stats[...] (int64, accumulated over successive calls)
+(N_STEPS, N_REJECTED, N_RHS, N_JAC, N_CROSSINGS, N_STORED, N_DECOMP, N_STATS) = range(8)
+
+# Controller state carried between calls, cstate[...]
+(C_H, C_ERR_OLD, N_CSTATE) = range(3)
+
+# Accumulators over the averaging time, acc[...] (only while accumulating)
+(ACC_TIME, ACC_TRACE, ACC_STICK0, ACC_STICK1, ACC_LOG0) = range(5)
+
+# Status codes returned by every kernel
+OK, ESCAPED, MAX_STEPS_REACHED, STEP_UNDERFLOW, NONFINITE = range(5)
+STATUS_NAMES = ("ok", "escaped", "max_steps", "step_underflow", "nonfinite")

@@ -1,0 +1,91 @@
+"""Lyapunov exponents by the standard method: the variational equations integrated beside the
+orbit and re-orthonormalised by QR (Benettin, Galgani, Giorgilli & Strelcyn 1980, Meccanica
+15, 9; Shimada & Nagashima 1979, Prog. Theor. Phys. 61, 1605), lambda_k = (1/T) sum log r_kk.
+
+The QR is done on every accepted step inside the driver. Here the accumulated logs of an
+``OrbitRun`` become exponents, a standard error by batch means over equal blocks of the
+averaging time (Flyvbjerg & Petersen 1989), the running history for convergence plots, the
+Kaplan-Yorke dimension, and the mean divergence (time-average of tr J on the same
+trajectory), which the sum of all n exponents must equal.
+"""
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+
+@dataclass
+class Exponents:
+    values: np.ndarray          # (m,), descending
+    stderr: np.ndarray          # (m,)
+    history_t: np.ndarray       # (k,) averaged time at the end of each segment
+    history: np.ndarray         # (k, m) running estimates, same column order as values
+    kaplan_yorke: float         # nan when it is not determined by the exponents computed
+    divergence_mean: float      # nan when not computed (m = 0)
+
+
+def batch_stderr(logs, times, n_batches):
+    """Standard error of sum(logs)/sum(times) from ``n_batches`` equal batches of segments."""
+    k = len(logs) - len(logs) % n_batches
+    if k < n_batches:
+        return np.inf
+    lb = np.add.reduceat(np.asarray(logs[:k], float), np.arange(0, k, k // n_batches))
+    tb = np.add.reduceat(np.asarray(times[:k], float), np.arange(0, k, k // n_batches))
+    with np.errstate(invalid="ignore"):
+        rates = lb / tb
+    if not np.all(np.isfinite(rates)):
+        return np.nan
+    return float(np.std(rates, ddof=1) / np.sqrt(len(rates)))
+
+
+def kaplan_yorke(exponents, complete=True):
+    """Kaplan-Yorke (Lyapunov) dimension D = j + S_j / |lambda_{j+1}|, where S_j is the largest
+    non-negative partial sum (Kaplan & Yorke 1979; the paper's Eq. (10)). With fewer exponents
+    than the dimension (``complete=False``) it is nan unless the partial sums turn negative
+    within the exponents given."""
+    lam = np.sort(np.asarray(exponents, float))[::-1]
+    if lam.size == 0 or not np.isfinite(lam[0]):
+        return float("nan")
+    if lam[0] < 0:
+        return 0.0
+    s = np.cumsum(lam)
+    j = int(np.max(np.nonzero(s >= 0)[0])) + 1     # number of exponents in the partial sum
+    if j == lam.size:
+        return float(lam.size) if complete else float("nan")
+    return float(j + s[j - 1] / abs(lam[j])) if np.isfinite(lam[j]) else float(j)
+
+
+def exponents_from_run(run):
+    """Exponents, errors, history and dimensions of an ``OrbitRun`` with tangent vectors."""
+    m = run.seg_logs.shape[1]
+    n = run.system.dim
+    T = run.averaged_time
+    with np.errstate(invalid="ignore", divide="ignore"):
+        cum_t = np.cumsum(run.seg_time)
+        hist = np.cumsum(run.seg_logs, axis=0) / cum_t[:, None]
+        values = run.seg_logs.sum(axis=0) / T if T > 0 else np.full(m, np.nan)
+    se = np.array([batch_stderr(run.seg_logs[:, k], run.seg_time, run.settings.n_batches) for k in range(m)])
+    order = np.argsort(-np.nan_to_num(values, nan=-np.inf, neginf=-np.inf), kind="stable")
+    values, se, hist = values[order], se[order], hist[:, order]
+    div = run.trace_integral / T if (m > 0 and T > 0) else float("nan")
+    return Exponents(values, se, cum_t, hist, kaplan_yorke(values, complete=(m == n)), div)
+
+
+def lyapunov_spectrum(system, params=None, x0=None, settings=None, m=None):
+    """Lyapunov spectrum of one point: ``Exponents`` with m exponents (default: all n).
+
+    Example: ``lyapunov_spectrum("lorenz", settings=Settings(transient=100, time=1000))``.
+    """
+    from .orbit import run_orbit
+    from .settings import Settings
+    from .systems import get_system
+    settings = settings or Settings()
+    if m is None:
+        m = get_system(system).dim if isinstance(system, str) else system.dim
+    run = run_orbit(system, params, x0, replace(settings, exponents=m))
+    return exponents_from_run(run)
+
+
+def lyapunov_max(system, params=None, x0=None, settings=None):
+    """The largest exponent alone (one tangent vector) with its standard error."""
+    ex = lyapunov_spectrum(system, params, x0, settings, m=1)
+    return float(ex.values[0]), float(ex.stderr[0])

@@ -1,0 +1,204 @@
+"""One trajectory of one parameter point, run in segments: the transient, then ``n_history``
+equal blocks of the averaging time. Everything the analyses need (section points, block sums of
+the tangent-vector logs, the divergence integral, stick times, counters) is gathered on the
+same trajectory; ``lyapunov``, ``regimes`` and ``point`` only read an ``OrbitRun``.
+
+Segments make three things cheap: the running history and the batch-means error of the
+exponents, stopping once lambda1's standard error reaches a target or once the orbit is
+found periodic, and a wall-clock limit per point.
+"""
+import time as _time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import InputError
+from .integrators import METHODS, layout as L, tableau_arrays
+from .integrators.driver import advance
+from .sections import Section
+from .settings import Settings
+from .systems import get_system
+
+
+@dataclass
+class OrbitRun:
+    system: object
+    params: dict
+    x0: np.ndarray
+    settings: Settings
+    method: str
+    status: str = "ok"
+    message: str = ""
+    t_end: float = 0.0
+    x_final: np.ndarray = None
+    seg_time: np.ndarray = None      # (k,) averaged time of each completed segment
+    seg_logs: np.ndarray = None      # (k, m) sum of log r_kk in each segment
+    trace_integral: float = 0.0
+    averaged_time: float = 0.0
+    stick_time: np.ndarray = None    # (n_contacts,)
+    poincare: np.ndarray = None      # (stored, 1 + n): t, x at each crossing
+    n_crossings: int = 0
+    stats: dict = field(default_factory=dict)
+    wall_s: float = 0.0
+    stopped_early: str = ""
+
+
+def resolve_method(system, params, settings):
+    """The method a point runs with; ``auto`` picks by model and stiffness (docs/performance.md)."""
+    name = settings.method
+    if system.exact:
+        if name not in ("auto", "exact"):
+            raise InputError("settings.method", f"system {system.name!r} is event-driven and runs only with 'exact'",
+                             "auto, exact")
+        return "exact"
+    if name == "exact":
+        raise InputError("settings.method", f"'exact' needs system stickslip_exact, not {system.name!r}",
+                         ", ".join(m for m in METHODS) + ", auto")
+    if name == "auto":
+        return "ros34pw2" if ("ros34pw2" in METHODS and stiffness_ratio(system, params) > 50.0) else "dp5"
+    if name not in METHODS:
+        raise InputError("settings.method", f"method {name!r} is not available", ", ".join(METHODS) + ", auto")
+    return name
+
+
+def stiffness_ratio(system, params):
+    """Contraction rate of a sticking mass, (2/pi) eps F_s / xi, over the slip time scale ~1.
+
+    Zero for systems without friction contacts."""
+    if system.n_contacts == 0 or "eps" not in params:
+        return 0.0
+    return (2.0 / np.pi) * params["eps"] * max(1.0 / params["xi1"], params["beta"] / params["xi2"])
+
+
+def initial_frame(n, m):
+    """m orthonormal start vectors: a fixed pseudo-random frame (not the coordinate axes, which
+    can lie in invariant subspaces), the same in every process so results are reproducible."""
+    rng = np.random.default_rng(20031001)
+    q, _ = np.linalg.qr(rng.standard_normal((n, n)))
+    return q[:, :m]
+
+
+def run_orbit(system, params=None, x0=None, settings=None):
+    """Integrate one point per ``settings``; returns an ``OrbitRun``. Never raises on numerical
+    failure (the status says it); raises ``InputError`` on bad input before any work."""
+    from .regimes import find_period
+
+    sysm = get_system(system) if isinstance(system, str) else system
+    settings = (settings or Settings()).validated()
+    params = sysm.params(params)
+    x = sysm.initial_state(x0)
+    n = sysm.dim
+    m = settings.exponents
+    if m > n:
+        raise InputError("settings.exponents", f"at most {n} for system {sysm.name!r}, got {m}", f"0..{n}")
+    section = Section.parse(settings.section, sysm.state_names, "settings.section")
+    method = resolve_method(sysm, params, settings)
+    p = sysm.param_vector(params)
+
+    cfg = np.zeros(L.N_CFG)
+    cfg[L.RTOL] = settings.rtol
+    cfg[L.ATOL] = settings.atol
+    cfg[L.H_INIT] = 0.0
+    cfg[L.H_MAX] = settings.h_max
+    cfg[L.H_MIN] = 0.0
+    cfg[L.ESCAPE_NORM] = settings.escape_norm
+    cfg[L.SECTION_VALUE] = section.value
+    cfg[L.STICK_THRESHOLD] = settings.stick_threshold / params["eps"] if "eps" in params else 0.0
+    cfg[L.H_FIXED] = settings.h
+    icfg = np.zeros(L.N_ICFG, dtype=np.int64)
+    icfg[L.N_TANGENT] = m
+    icfg[L.MAX_STEPS] = settings.max_steps
+    icfg[L.SECTION_INDEX] = section.index
+    icfg[L.SECTION_DIRECTION] = section.direction
+    icfg[L.TANGENT_IN_ERROR] = 1 if settings.tangent_in_error else 0
+    icfg[L.NEED_DIVERGENCE] = 1 if m > 0 else 0
+
+    N = n * (1 + m) + 1
+    z = np.zeros(N)
+    z[:n] = x
+    if m:
+        z[n:n + n * m] = initial_frame(n, m).T.ravel()
+    poinc = np.zeros((settings.max_poincare, 1 + n))
+    stats = np.zeros(L.N_STATS, dtype=np.int64)
+    cstate = np.zeros(L.N_CSTATE)
+    acc = np.zeros(L.ACC_LOG0 + max(m, 1))
+
+    if method == "exact":
+        from .integrators.exact import advance_exact
+
+        def step_to(t0, t1, accumulate):
+            return advance_exact(p, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats, cstate)
+    else:
+        meth = METHODS[method]
+        icfg[L.FAMILY] = meth.family
+        icfg[L.CONTROLLER] = meth.controller
+        A, b, c, e, P = tableau_arrays(meth)
+        q = meth.q
+
+        def step_to(t0, t1, accumulate):
+            return advance(sysm.sid, p, A, b, c, e, P, q, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats, cstate)
+
+    run = OrbitRun(sysm, params, x.copy(), settings, method)
+    t_start = _time.perf_counter()
+    seg_time, seg_logs = [], []
+    stick = np.zeros(sysm.n_contacts)
+    trace = 0.0
+    code, t = L.OK, 0.0
+    if settings.transient > 0:
+        code, t = step_to(0.0, settings.transient, False)
+    dt = settings.time / settings.n_history
+    t0 = settings.transient
+    k = 0
+    while code == L.OK and k < settings.n_history:
+        acc[:] = 0.0
+        t1 = t0 + settings.time if k == settings.n_history - 1 else t0 + (k + 1) * dt
+        code, t = step_to(t, t1, True)
+        seg_time.append(acc[L.ACC_TIME])
+        seg_logs.append(acc[L.ACC_LOG0:L.ACC_LOG0 + m].copy())
+        stick += acc[L.ACC_STICK0:L.ACC_STICK0 + sysm.n_contacts]
+        trace += acc[L.ACC_TRACE]
+        k += 1
+        if code != L.OK:
+            break
+        if settings.max_wall > 0 and _time.perf_counter() - t_start > settings.max_wall:
+            run.status, run.message = "max_wall", f"wall-clock limit {settings.max_wall:g} s reached at t={t:.6g}"
+            break
+        if settings.stop_when_periodic and stats[L.N_STORED] >= 8:
+            per = find_period(poinc[:stats[L.N_STORED], 1:], settings)
+            if per and (m == 0):
+                run.stopped_early = f"periodic (period {per}) at t={t:.6g}"
+                break
+        if settings.target_stderr > 0 and m > 0 and k >= 2 * settings.n_batches and k % settings.n_batches == 0:
+            from .lyapunov import batch_stderr
+            se = batch_stderr(np.array(seg_logs)[:, 0], np.array(seg_time), settings.n_batches)
+            if se <= settings.target_stderr:
+                run.stopped_early = f"stderr(lambda1)={se:.3g} <= target at t={t:.6g}"
+                break
+    run.wall_s = _time.perf_counter() - t_start
+    if run.status == "ok":
+        run.status = L.STATUS_NAMES[code]
+        if code != L.OK:
+            run.message = _failure_message(code, t, settings)
+    run.t_end = t
+    run.x_final = z[:n].copy()
+    run.seg_time = np.array(seg_time)
+    run.seg_logs = np.array(seg_logs).reshape(len(seg_logs), m)
+    run.trace_integral = trace
+    run.averaged_time = float(run.seg_time.sum())
+    run.stick_time = stick
+    run.n_crossings = int(stats[L.N_CROSSINGS])
+    run.poincare = poinc[:stats[L.N_STORED]].copy()
+    run.stats = {"n_steps": int(stats[L.N_STEPS]), "n_rejected": int(stats[L.N_REJECTED]),
+                 "n_rhs": int(stats[L.N_RHS]), "n_jac": int(stats[L.N_JAC]),
+                 "n_decompositions": int(stats[L.N_DECOMP])}
+    return run
+
+
+def _failure_message(code, t, settings):
+    if code == L.ESCAPED:
+        return f"|x| exceeded escape_norm={settings.escape_norm:g} at t={t:.6g}"
+    if code == L.MAX_STEPS_REACHED:
+        return f"max_steps={settings.max_steps} reached at t={t:.6g}"
+    if code == L.STEP_UNDERFLOW:
+        return f"step size underflow at t={t:.6g}"
+    return f"non-finite state or tangent vectors at t={t:.6g}"

@@ -1,0 +1,122 @@
+"""One parameter point from start to result: integrate (``orbit``), then exponents
+(``lyapunov``), regime (``regimes``) and stick fractions, doing only what the settings ask
+(no tangent vectors when ``settings.exponents`` is 0).
+"""
+import json
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .lyapunov import exponents_from_run
+from .orbit import run_orbit
+from .regimes import classify
+from .settings import Settings
+from .systems import kernels as sysk
+
+
+@dataclass
+class PointResult:
+    system: str
+    params: dict
+    x0: list
+    settings: dict
+    method: str
+    status: str
+    message: str
+    regime: str
+    regime_code: int
+    period: int
+    transversally_unstable: bool
+    exponents: np.ndarray
+    exponents_stderr: np.ndarray
+    kaplan_yorke: float
+    divergence_mean: float
+    stick_fraction: np.ndarray
+    poincare: np.ndarray          # (k, 1 + n): t, state
+    n_crossings: int
+    x_final: np.ndarray
+    t_end: float
+    averaged_time: float
+    stats: dict
+    wall_s: float
+    stopped_early: str
+    history_t: np.ndarray = field(repr=False, default=None)
+    history: np.ndarray = field(repr=False, default=None)
+    state_names: tuple = ()
+
+    @property
+    def n_steps(self):
+        return self.stats.get("n_steps", 0)
+
+    def to_dict(self, history=False):
+        """JSON-ready dict: nan -> null, -inf -> the string "-inf" (a collapsed tangent
+        direction, e.g. both masses sticking in the exact model), never a bare -Infinity."""
+        d = {
+            "system": self.system, "status": self.status, "message": self.message,
+            "regime": self.regime, "period": self.period,
+            "transversally_unstable": self.transversally_unstable,
+            "exponents": _floats(self.exponents), "exponents_stderr": _floats(self.exponents_stderr),
+            "kaplan_yorke": _float(self.kaplan_yorke), "divergence_mean": _float(self.divergence_mean),
+            "stick_fraction": _floats(self.stick_fraction),
+            "poincare": {"state_names": list(self.state_names), "t": _floats(self.poincare[:, 0]),
+                         "points": [_floats(r) for r in self.poincare[:, 1:]],
+                         "n_crossings": self.n_crossings},
+            "n_steps": self.n_steps, "stats": self.stats, "method": self.method,
+            "t_end": self.t_end, "averaged_time": self.averaged_time,
+            "x_final": _floats(self.x_final), "wall_s": self.wall_s, "stopped_early": self.stopped_early,
+            "params": self.params, "x0": _floats(self.x0), "settings": self.settings,
+        }
+        if history and self.history is not None:
+            d["history"] = {"t": _floats(self.history_t), "exponents": [_floats(r) for r in self.history]}
+        return d
+
+    def to_json(self, history=False, **kw):
+        return json.dumps(self.to_dict(history), allow_nan=False, **kw)
+
+
+def _float(v):
+    v = float(v)
+    if math.isnan(v):
+        return None
+    if math.isinf(v):
+        return "-inf" if v < 0 else "inf"
+    return v
+
+
+def _floats(a):
+    return [_float(v) for v in np.asarray(a, float).ravel()]
+
+
+def at_rest(run):
+    """Whether the vector field (nearly) vanishes at the final state."""
+    if run.system.exact or run.status != "ok":
+        return False
+    f = np.empty(run.system.dim)
+    sysk.rhs(run.system.sid, run.x_final, run.system.param_vector(run.params), f)
+    return bool(np.max(np.abs(f)) < 1e-6 * max(1.0, float(np.max(np.abs(run.x_final)))))
+
+
+def compute_point(system, params=None, x0=None, settings=None):
+    """Everything about one point that ``settings`` asks for; returns a ``PointResult``."""
+    settings = (settings or Settings()).validated()
+    run = run_orbit(system, params, x0, settings)
+    m = settings.exponents
+    ex = exponents_from_run(run) if m > 0 else None
+    reg = classify(run, ex, at_rest(run))
+    n = run.system.dim
+    T = run.averaged_time
+    stick = run.stick_time / T if T > 0 else np.full(run.system.n_contacts, np.nan)
+    message = run.message or reg.note
+    return PointResult(
+        system=run.system.name, params=run.params, x0=list(run.x0), settings=settings.to_dict(),
+        method=run.method, status=run.status, message=message, regime=reg.name, regime_code=reg.code,
+        period=reg.period, transversally_unstable=reg.transversally_unstable,
+        exponents=ex.values if ex else np.zeros(0), exponents_stderr=ex.stderr if ex else np.zeros(0),
+        kaplan_yorke=ex.kaplan_yorke if ex else float("nan"),
+        divergence_mean=ex.divergence_mean if ex else float("nan"),
+        stick_fraction=stick, poincare=run.poincare, n_crossings=run.n_crossings, x_final=run.x_final,
+        t_end=run.t_end, averaged_time=T, stats=run.stats, wall_s=run.wall_s, stopped_early=run.stopped_early,
+        history_t=ex.history_t if ex else None, history=ex.history if ex else None,
+        state_names=tuple(run.system.state_names[:n]),
+    )

@@ -1,0 +1,97 @@
+"""Regime of a point from its exponents (with their errors) and its Poincare set.
+
+The codes are the atlas's CF flag values. Periodicity is read off the section points (the
+period is the number of distinct points, to a tolerance tied to the integrator's), and it
+wins over the sign of lambda1: an orbit on the invariant subspace y1 = y2 of a symmetric
+parameter set can be periodic in the section and transversally unstable (lambda1 > 0), a
+saddle cycle rather than chaos (SPEC, numerical pitfalls); it is reported as periodic with
+``transversally_unstable`` set.
+"""
+from dataclasses import dataclass
+
+import numpy as np
+
+REGIMES = ("failed", "escaped", "equilibrium", "periodic", "quasi_periodic", "chaotic", "hyperchaotic",
+           "aperiodic")
+CODE = {name: i for i, name in enumerate(REGIMES)}
+ZERO_ABS = 5e-3     # |lambda| below this (or below 4 standard errors) counts as zero
+
+
+@dataclass
+class Regime:
+    name: str
+    period: int                 # section points per period (0: not periodic)
+    transversally_unstable: bool
+    note: str
+
+    @property
+    def code(self):
+        return CODE[self.name]
+
+
+def period_tolerance(points, settings):
+    span = float(np.max(np.ptp(points, axis=0))) if len(points) else 0.0
+    return max(1e-6, 1e4 * settings.rtol) * max(1.0, span)
+
+
+def find_period(points, settings, tol=None):
+    """Smallest p <= max_period such that the last 3p section points repeat with period p
+    (|x_i - x_{i+p}|_inf <= tol for the last 2p pairs); 0 if none. ``points``: (k, n)."""
+    pts = np.asarray(points, float)
+    k = len(pts)
+    if tol is None:
+        tol = period_tolerance(pts, settings)
+    for p in range(1, settings.max_period + 1):
+        if k < 3 * p:
+            break
+        a = pts[k - 3 * p:k - p]
+        b = pts[k - 2 * p:k]
+        if np.all(np.abs(a - b) <= tol):
+            return p
+    return 0
+
+
+def _zero_tol(se):
+    return max(4.0 * se, ZERO_ABS) if np.isfinite(se) else ZERO_ABS
+
+
+def classify(run, exponents=None, at_rest=False):
+    """Regime of an ``OrbitRun`` (and its ``lyapunov.Exponents`` when computed).
+
+    at_rest: the vector field vanishes at the final state (an equilibrium was reached).
+    """
+    if run.status == "escaped":
+        return Regime("escaped", 0, False, run.message)
+    if run.status != "ok":
+        return Regime("failed", 0, False, run.message)
+    pts = run.poincare[:, 1:]
+    if at_rest and run.n_crossings < 3:
+        return Regime("equilibrium", 0, False, "the vector field vanishes at the final state")
+    period = find_period(pts, run.settings)
+    lam = exponents.values if exponents is not None else np.zeros(0)
+    se = exponents.stderr if exponents is not None else np.zeros(0)
+    m = lam.size
+    if period:
+        unstable = bool(m and lam[0] > _zero_tol(se[0]))
+        note = (f"period-{period} cycle, transversally unstable (lambda1={lam[0]:.3g} > 0): a saddle cycle, "
+                "e.g. on the invariant subspace y1 = y2; a small perturbation leaves it") if unstable else ""
+        return Regime("periodic", period, unstable, note)
+    if m == 0:
+        return Regime("aperiodic", 0, False, "not periodic within max_period; no exponents computed")
+    t1 = _zero_tol(se[0])
+    if lam[0] > t1:
+        if m >= 2 and lam[1] > _zero_tol(se[1]):
+            return Regime("hyperchaotic", 0, False, "")
+        note = "" if m >= 2 else "one exponent computed: hyperchaos not tested"
+        return Regime("chaotic", 0, False, note)
+    if abs(lam[0]) <= t1:
+        if m >= 2 and abs(lam[1]) <= _zero_tol(se[1]):
+            return Regime("quasi_periodic", 0, False, "two zero exponents (torus)")
+        if m == 1:
+            return Regime("quasi_periodic", 0, False, "lambda1 = 0 and no period found: torus inferred")
+        if run.n_crossings < 3:
+            return Regime("periodic", 0, False, "lambda1 = 0, no section crossings: a cycle off the section")
+        return Regime("periodic", 0, False,
+                      f"lambda1 = 0 but section points not yet periodic within tolerance "
+                      f"(slow convergence or period > {run.settings.max_period}); period unresolved")
+    return Regime("equilibrium", 0, False, "all exponents negative")

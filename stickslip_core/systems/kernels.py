@@ -1,0 +1,43 @@
+"""Dispatch from an integer system id to the system's compiled RHS and Jacobian.
+
+The integrators receive the id as a plain integer and call ``rhs(sid, ...)``: a jitted
+function passed as an argument, or a jitclass, would make numba miss its on-disk cache in
+every new process, so the selection is a branch on a compile-time table instead.
+Adding a system means adding one branch to each function here and one registry entry.
+"""
+import numba as nb
+
+from . import hyperrossler, lorenz, stickslip
+
+STICKSLIP, LORENZ, HYPERROSSLER = 0, 1, 2
+
+
+@nb.njit(cache=True)
+def rhs(sid, x, p, out):
+    """out[:] = f(x; p)."""
+    if sid == STICKSLIP:
+        stickslip.rhs(x, p, out)
+    elif sid == LORENZ:
+        lorenz.rhs(x, p, out)
+    else:
+        hyperrossler.rhs(x, p, out)
+
+
+@nb.njit(cache=True)
+def jac(sid, x, p, J):
+    """J[:, :] = df/dx (x; p), analytic."""
+    if sid == STICKSLIP:
+        stickslip.jac(x, p, J)
+    elif sid == LORENZ:
+        lorenz.jac(x, p, J)
+    else:
+        hyperrossler.jac(x, p, J)
+
+
+@nb.njit(cache=True)
+def slip_velocities(sid, x, p, out):
+    """Relative velocity of each friction contact into out; returns the number of contacts."""
+    if sid == STICKSLIP:
+        stickslip.slip_velocities(x, p, out)
+        return stickslip.N_CONTACTS
+    return 0

@@ -1,0 +1,82 @@
+"""Two-degree-of-freedom stick-slip oscillator with arctan-smoothed friction.
+
+Eq. (7) of Awrejcewicz & Olejnik (2003), "Stick-slip dynamics of a two-degree-of-freedom
+system", Int. J. Bifurcation Chaos 13(4), with the two printing errors fixed (see
+docs/model.md): the coupling in the fourth equation is ``+alpha0*(y1' - y2')`` as in Eq. (7),
+and ``beta2 > 0`` is a hardening cubic spring (the printed softening sign makes every
+captioned parameter set escape to infinity; a negative ``beta2`` still gives it).
+
+    xi1 y1'' = -f(w1)      - alpha0 (y1' - y2') - alpha1 y1' - (1+beta1) y1 - beta2 y1^3 + y2
+    xi2 y2'' = -beta f(w2) + alpha0 (y1' - y2') - alpha2 y2' - (1+beta1) y2 - beta2 y2^3 + y1
+
+with ``w_i = y_i' - v0`` and ``f(w) = (2/pi) arctan(eps w) / (1 + gamma |w|)``.
+State ``x = (y1, y1dot, y2, y2dot)``.
+"""
+import math
+
+import numba as nb
+
+STATE_NAMES = ("y1", "y1dot", "y2", "y2dot")
+PARAM_NAMES = ("xi1", "xi2", "alpha0", "alpha1", "alpha2", "beta", "beta1", "beta2", "gamma", "v0", "eps")
+# Index constants: numba freezes module globals at compile time, so these cost nothing in
+# the kernels; tests check that each constant's name matches PARAM_NAMES at its position.
+(XI1, XI2, ALPHA0, ALPHA1, ALPHA2, BETA, BETA1, BETA2, GAMMA, V0, EPS) = range(len(PARAM_NAMES))
+# Defaults: the Fig. 9 point of the paper (hyperchaotic in the paper), eps = 1e3.
+DEFAULTS = dict(xi1=1.12, xi2=1.0, alpha0=0.01, alpha1=0.0, alpha2=0.03, beta=1.0,
+                beta1=1.0, beta2=0.1, gamma=0.03, v0=5.0, eps=1e3)
+DEFAULT_X0 = (0.4, -0.56, -0.12, 0.12)
+# Two friction contacts: mass i sticks while |y_i' - v0| is below the stick threshold.
+N_CONTACTS = 2
+
+_TWO_OVER_PI = 2.0 / math.pi
+
+
+@nb.njit(cache=True, inline="always")
+def friction(w, eps, gamma):
+    """Smoothed friction law f(w) = (2/pi) arctan(eps w) / (1 + gamma |w|)."""
+    return _TWO_OVER_PI * math.atan(eps * w) / (1.0 + gamma * abs(w))
+
+
+@nb.njit(cache=True, inline="always")
+def friction_slope(w, eps, gamma):
+    """f'(w) = (2/pi) [eps / ((1+eps^2 w^2)(1+gamma|w|)) - arctan(eps w) gamma sgn(w) / (1+gamma|w|)^2]."""
+    d = 1.0 + gamma * abs(w)
+    sgn = 1.0 if w > 0.0 else (-1.0 if w < 0.0 else 0.0)
+    return _TWO_OVER_PI * (eps / ((1.0 + (eps * w) ** 2) * d) - math.atan(eps * w) * gamma * sgn / (d * d))
+
+
+@nb.njit(cache=True)
+def rhs(x, p, out):
+    y1, v1, y2, v2 = x[0], x[1], x[2], x[3]
+    w1 = v1 - p[V0]
+    w2 = v2 - p[V0]
+    k = 1.0 + p[BETA1]
+    c = p[ALPHA0] * (v1 - v2)
+    out[0] = v1
+    out[1] = (-friction(w1, p[EPS], p[GAMMA]) - c - p[ALPHA1] * v1 - k * y1 - p[BETA2] * y1 ** 3 + y2) / p[XI1]
+    out[2] = v2
+    out[3] = (-p[BETA] * friction(w2, p[EPS], p[GAMMA]) + c - p[ALPHA2] * v2 - k * y2 - p[BETA2] * y2 ** 3 + y1) / p[XI2]
+
+
+@nb.njit(cache=True)
+def jac(x, p, J):
+    y1, v1, y2, v2 = x[0], x[1], x[2], x[3]
+    k = 1.0 + p[BETA1]
+    J[:, :] = 0.0
+    J[0, 1] = 1.0
+    J[2, 3] = 1.0
+    J[1, 0] = (-k - 3.0 * p[BETA2] * y1 * y1) / p[XI1]
+    J[1, 1] = (-friction_slope(v1 - p[V0], p[EPS], p[GAMMA]) - p[ALPHA0] - p[ALPHA1]) / p[XI1]
+    J[1, 2] = 1.0 / p[XI1]
+    J[1, 3] = p[ALPHA0] / p[XI1]
+    J[3, 0] = 1.0 / p[XI2]
+    J[3, 1] = p[ALPHA0] / p[XI2]
+    J[3, 2] = (-k - 3.0 * p[BETA2] * y2 * y2) / p[XI2]
+    J[3, 3] = (-p[BETA] * friction_slope(v2 - p[V0], p[EPS], p[GAMMA]) - p[ALPHA0] - p[ALPHA2]) / p[XI2]
+
+
+@nb.njit(cache=True)
+def slip_velocities(x, p, out):
+    """Relative velocities w_i = y_i' - v0 of the two contacts (for the stick fraction)."""
+    out[0] = x[1] - p[V0]
+    out[1] = x[3] - p[V0]
