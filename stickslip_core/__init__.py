@@ -2,10 +2,10 @@
 
 Importing the package fixes two process-wide numba settings before numba is loaded:
 
-* the on-disk cache goes to a directory keyed by a hash of this package's sources
-  (``NUMBA_CACHE_DIR``), because numba re-validates a cached kernel against its own file only,
-  not against the kernels it calls in other modules; an edit anywhere therefore starts a
-  fresh cache instead of running stale machine code;
+* the on-disk cache goes to a directory keyed by a hash of the kernel sources (``systems/``
+  and ``integrators/``; ``NUMBA_CACHE_DIR``), because numba re-validates a cached kernel
+  against its own file only, not against the kernels it calls in other modules; an edit of
+  any kernel therefore starts a fresh cache instead of running stale machine code;
 * under an MPI launcher one numba thread per rank, so ranks do not oversubscribe cores.
 """
 import hashlib
@@ -18,7 +18,7 @@ __version__ = "0.1.0"
 def _source_hash():
     h = hashlib.sha1(__version__.encode())
     root = Path(__file__).parent
-    for path in sorted(root.rglob("*.py")):
+    for path in sorted([*root.glob("systems/*.py"), *root.glob("integrators/*.py")]):
         h.update(path.relative_to(root).as_posix().encode())
         h.update(path.read_bytes())
     return h.hexdigest()[:16]
