@@ -91,7 +91,7 @@ def run_orbit(system, params=None, x0=None, settings=None):
     m = settings.exponents
     if m > n:
         raise InputError("settings.exponents", f"at most {n} for system {sysm.name!r}, got {m}", f"0..{n}")
-    section = Section.parse(settings.section, sysm.state_names, "settings.section")
+    section = Section.parse(settings.section or sysm.default_section, sysm.state_names, "settings.section")
     method = resolve_method(sysm, params, settings)
     p = sysm.param_vector(params)
 

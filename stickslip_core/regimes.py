@@ -64,13 +64,17 @@ def classify(run, exponents=None, at_rest=False):
         return Regime("escaped", 0, False, run.message)
     if run.status != "ok":
         return Regime("failed", 0, False, run.message)
-    pts = run.poincare[:, 1:]
-    if at_rest and run.n_crossings < 3:
+    if at_rest:
+        # Crossings may go on at round-off amplitude around a focus: the field decides.
         return Regime("equilibrium", 0, False, "the vector field vanishes at the final state")
-    period = find_period(pts, run.settings)
     lam = exponents.values if exponents is not None else np.zeros(0)
     se = exponents.stderr if exponents is not None else np.zeros(0)
     m = lam.size
+    if m and lam[0] < -_zero_tol(se[0]):
+        # An attractor of a flow other than a fixed point has a zero exponent; section points
+        # converging along a spiral must not be read as a period-1 cycle.
+        return Regime("equilibrium", 0, False, "all exponents negative: converging to a fixed point")
+    period = find_period(run.poincare[:, 1:], run.settings)
     if period:
         unstable = bool(m and lam[0] > _zero_tol(se[0]))
         note = (f"period-{period} cycle, transversally unstable (lambda1={lam[0]:.3g} > 0): a saddle cycle, "
@@ -94,4 +98,4 @@ def classify(run, exponents=None, at_rest=False):
         return Regime("periodic", 0, False,
                       f"lambda1 = 0 but section points not yet periodic within tolerance "
                       f"(slow convergence or period > {run.settings.max_period}); period unresolved")
-    return Regime("equilibrium", 0, False, "all exponents negative")
+    return Regime("failed", 0, False, f"exponents not finite: lambda1={lam[0]}")

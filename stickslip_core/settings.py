@@ -20,7 +20,7 @@ class Settings:
     transient: float = 500.0      # discarded first
     time: float = 2000.0          # averaging and recording time after the transient
     exponents: int = 0            # tangent vectors; 0 = state alone
-    section: str = "y1dot=0:-"
+    section: str = ""             # NAME=VALUE[:DIR]; empty: the system's default (stickslip: y1dot=0:-)
     tangent_in_error: bool = True
     escape_norm: float = 1e4      # max |x_i| beyond which the orbit has escaped
     max_steps: int = 500_000_000

@@ -102,18 +102,37 @@ def _wanted(ga, gb, direction):
 
 
 @nb.njit(cache=True)
+def _turning_point(g0, g1, d0, d1):
+    """theta in (0, 1) where the cubic Hermite fit through (g0, d0), (g1, d1) is stationary
+    (d0 * d1 < 0 guarantees one root of its derivative in the interval)."""
+    # g'(theta) = a theta^2 + b theta + d0 with the Hermite basis derivatives
+    a = 6.0 * (g0 - g1) + 3.0 * (d0 + d1)
+    b = 6.0 * (g1 - g0) - 4.0 * d0 - 2.0 * d1
+    lo, hi = 0.0, 1.0
+    for _ in range(60):   # bisection on the sign change of g' (robust for any a, b)
+        mid = 0.5 * (lo + hi)
+        if (a * mid * mid + b * mid + d0) * d0 > 0.0:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+@nb.njit(cache=True)
 def _sections(k, c, direction, t, h, z0, z1, K, s, P, n, poinc, stats):
     g0 = z0[k] - c
     g1 = z1[k] - c
     if g0 * g1 > 0.0 and K[0, k] * K[s, k] < 0.0:
-        # The coordinate turns back inside the step: split at the sampled midpoint so that a
-        # pair of crossings within one step is not missed.
-        gm = dense_component(k, 0.5, h, z0, z1, K, s, P) - c
+        # The coordinate turns back inside the step, so it may cross c twice: split the step
+        # at the turning point, estimated from the cubic Hermite fit of g (end values and
+        # slopes), and test both halves on the interpolant.
+        tm = _turning_point(g0, g1, h * K[0, k], h * K[s, k])
+        gm = dense_component(k, tm, h, z0, z1, K, s, P) - c
         if gm * g0 < 0.0:
             if _wanted(g0, gm, direction):
-                _record(_locate(k, c, 0.0, 0.5, g0, gm, h, z0, z1, K, s, P), t, h, z0, z1, K, s, P, n, poinc, stats)
+                _record(_locate(k, c, 0.0, tm, g0, gm, h, z0, z1, K, s, P), t, h, z0, z1, K, s, P, n, poinc, stats)
             if _wanted(gm, g1, direction):
-                _record(_locate(k, c, 0.5, 1.0, gm, g1, h, z0, z1, K, s, P), t, h, z0, z1, K, s, P, n, poinc, stats)
+                _record(_locate(k, c, tm, 1.0, gm, g1, h, z0, z1, K, s, P), t, h, z0, z1, K, s, P, n, poinc, stats)
         return
     if _wanted(g0, g1, direction):
         theta = 1.0 if g1 == 0.0 else _locate(k, c, 0.0, 1.0, g0, g1, h, z0, z1, K, s, P)

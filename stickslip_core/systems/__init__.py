@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import InputError
-from . import hyperrossler, kernels, lorenz, stickslip
+from . import harmonic, hyperrossler, kernels, lorenz, stickslip
 
 
 @dataclass(frozen=True)
@@ -37,6 +37,10 @@ class System:
     @property
     def default_x0(self):
         return tuple(self.module.DEFAULT_X0)
+
+    @property
+    def default_section(self):
+        return self.module.DEFAULT_SECTION
 
     @property
     def dim(self):
@@ -93,6 +97,8 @@ REGISTRY = {
     "lorenz": System("lorenz", kernels.LORENZ, lorenz, "Lorenz 1963 (paper Eq. 9)"),
     "hyperrossler": System("hyperrossler", kernels.HYPERROSSLER, hyperrossler, "Rossler 1979 hyperchaos",
                            positive=()),
+    "harmonic": System("harmonic", kernels.HARMONIC, harmonic, "harmonic oscillator (analytic checks)",
+                       positive=("omega",)),
 }
 
 

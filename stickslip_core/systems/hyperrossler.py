@@ -14,6 +14,7 @@ PARAM_NAMES = ("a", "b", "c", "d")
 (A, B, C, D) = range(len(PARAM_NAMES))
 DEFAULTS = dict(a=0.25, b=3.0, c=0.5, d=0.05)
 DEFAULT_X0 = (-10.0, -6.0, 0.0, 10.0)
+DEFAULT_SECTION = "x=0:-"  # Poincare section used when settings.section is empty
 N_CONTACTS = 0
 
 

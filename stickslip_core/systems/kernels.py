@@ -7,9 +7,10 @@ Adding a system means adding one branch to each function here and one registry e
 """
 import numba as nb
 
-from . import hyperrossler, lorenz, stickslip
+from . import harmonic, hyperrossler, lorenz, stickslip
 
 STICKSLIP, LORENZ, HYPERROSSLER = 0, 1, 2
+HARMONIC = 4  # 3 is the exact stick-slip model, which has its own kernel
 
 
 @nb.njit(cache=True)
@@ -19,6 +20,8 @@ def rhs(sid, x, p, out):
         stickslip.rhs(x, p, out)
     elif sid == LORENZ:
         lorenz.rhs(x, p, out)
+    elif sid == HARMONIC:
+        harmonic.rhs(x, p, out)
     else:
         hyperrossler.rhs(x, p, out)
 
@@ -30,6 +33,8 @@ def jac(sid, x, p, J):
         stickslip.jac(x, p, J)
     elif sid == LORENZ:
         lorenz.jac(x, p, J)
+    elif sid == HARMONIC:
+        harmonic.jac(x, p, J)
     else:
         hyperrossler.jac(x, p, J)
 

@@ -13,6 +13,7 @@ PARAM_NAMES = ("sigma", "r", "b")
 (SIGMA, R, B) = range(len(PARAM_NAMES))
 DEFAULTS = dict(sigma=16.0, r=40.0, b=4.0)
 DEFAULT_X0 = (1.0, 1.0, 20.0)
+DEFAULT_SECTION = "z=25:-"  # Poincare section used when settings.section is empty
 N_CONTACTS = 0
 
 

@@ -26,6 +26,7 @@ DEFAULTS = dict(xi1=1.12, xi2=1.0, alpha0=0.01, alpha1=0.0, alpha2=0.03, beta=1.
                 beta1=1.0, beta2=0.1, gamma=0.03, v0=5.0, eps=1e3)
 DEFAULT_X0 = (0.4, -0.56, -0.12, 0.12)
 # Two friction contacts: mass i sticks while |y_i' - v0| is below the stick threshold.
+DEFAULT_SECTION = "y1dot=0:-"  # Poincare section used when settings.section is empty
 N_CONTACTS = 2
 
 _TWO_OVER_PI = 2.0 / math.pi

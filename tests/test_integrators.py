@@ -1,0 +1,129 @@
+"""Integrators: tableau invariants, measured orders, dense output, sections, status codes."""
+import math
+
+import numpy as np
+import pytest
+
+from stickslip_core.integrators import METHODS, layout as L, tableau_arrays
+from stickslip_core.integrators.driver import advance
+from stickslip_core.integrators.tableaus import DP5, RK4
+from stickslip_core.orbit import run_orbit
+from stickslip_core.settings import Settings
+from stickslip_core.systems import get_system
+
+
+@pytest.mark.parametrize("tab", [DP5, RK4], ids=lambda t: t.name)
+def test_tableau_invariants(tab):
+    np.testing.assert_allclose(tab.A.sum(axis=1), tab.c, atol=1e-15)   # rows sum to the nodes
+    assert tab.b.sum() == pytest.approx(1.0, abs=1e-15)                   # weights sum to one
+    assert tab.e.sum() == pytest.approx(0.0, abs=1e-15)                   # error weights: b - bhat
+    assert np.all(np.triu(tab.A) == 0)                                    # explicit
+    if tab.P.size:  # dense output reproduces the step at theta = 1
+        np.testing.assert_allclose(tab.P.sum(axis=1)[:tab.b.size], tab.b, atol=1e-14)
+        assert abs(tab.P.sum(axis=1)[-1]) < 1e-14
+
+
+def _fixed_step_error(tab, h, T=10.0, with_dense=False):
+    """Integrate x'' = -x, x(0)=1, v(0)=0 with a fixed step; error at T against cos/sin."""
+    sysm = get_system("harmonic")
+    p = sysm.param_vector(sysm.params())
+    A, b, c, e, P = (np.ascontiguousarray(a, dtype=np.float64) for a in (tab.A, tab.b, tab.c, tab.e, tab.P))
+    cfg = np.zeros(L.N_CFG)
+    cfg[[L.RTOL, L.ATOL, L.H_MAX, L.ESCAPE_NORM, L.H_FIXED]] = [1e-6, 1e-6, 10.0, 1e9, h]
+    icfg = np.zeros(L.N_ICFG, dtype=np.int64)
+    icfg[L.MAX_STEPS] = 10**8
+    icfg[L.CONTROLLER] = L.CTRL_FIXED
+    icfg[L.FAMILY] = L.FAMILY_ERK
+    icfg[L.SECTION_INDEX] = 0
+    icfg[L.SECTION_DIRECTION] = L.DIR_DOWN
+    z = np.array([1.0, 0.0, 0.0])
+    poinc = np.zeros((16, 3))
+    stats = np.zeros(L.N_STATS, dtype=np.int64)
+    status, t = advance(sysm.sid, p, A, b, c, e, P, 5.0, cfg, icfg, z, 0.0, T, True, np.zeros(L.ACC_LOG0 + 1),
+                        poinc, stats, np.zeros(L.N_CSTATE))
+    assert status == L.OK and t == T
+    err = max(abs(z[0] - math.cos(T)), abs(z[1] + math.sin(T)))
+    # section x = 0 downwards: t = pi/2 + 2 pi k, v = -1
+    k = stats[L.N_STORED]
+    t_exact = np.pi / 2 + 2 * np.pi * np.arange(k)
+    sec_err = max(np.max(np.abs(poinc[:k, 0] - t_exact)), np.max(np.abs(poinc[:k, 2] + 1)))
+    return err, sec_err
+
+
+@pytest.mark.parametrize("tab,order", [(RK4, 4), (DP5, 5)], ids=["rk4", "dp5"])
+def test_measured_order_of_convergence(tab, order):
+    hs = [0.2, 0.1, 0.05]
+    errs = [_fixed_step_error(tab, h)[0] for h in hs]
+    rates = [math.log2(errs[i] / errs[i + 1]) for i in range(len(hs) - 1)]
+    assert abs(rates[-1] - order) < 0.3, rates
+
+
+@pytest.mark.parametrize("tab,order", [(RK4, 4), (DP5, 5)], ids=["rk4", "dp5"])
+def test_dense_output_locates_sections_to_its_order(tab, order):
+    """Section error of the interpolant shrinks at least like h^4 (Hermite: local O(h^4))."""
+    e1 = _fixed_step_error(tab, 0.1)[1]
+    e2 = _fixed_step_error(tab, 0.05)[1]
+    assert math.log2(e1 / e2) > 3.7
+
+
+def test_poincare_crossings_of_the_harmonic_oscillator_are_exact_to_1e8():
+    """x = cos(omega t) + ..., section v = 0 downward crossings happen at x = 1, t = 2 pi k / omega
+    (velocity v = -omega x0 sin(omega t) goes from + to - at the maxima of x)."""
+    omega = 1.7
+    s = Settings(method="dp5", rtol=1e-12, atol=1e-12, transient=0.0, time=40.0, section="v=0:-",
+                 n_history=2, n_batches=2, h_max=1.0)
+    run = run_orbit("harmonic", {"omega": omega}, (0.3, 0.8), s)
+    amp = math.hypot(0.3, 0.8 / omega)
+    phase = math.atan2(0.8 / omega, 0.3)     # x = amp cos(omega t - phase)
+    k = np.arange(len(run.poincare))
+    t_exact = (phase + 2 * np.pi * (k + (phase < 0))) / omega
+    assert len(run.poincare) == int((40.0 * omega - phase) // (2 * np.pi)) + 1
+    np.testing.assert_allclose(run.poincare[:, 0], t_exact, atol=1e-8, rtol=0)
+    np.testing.assert_allclose(run.poincare[:, 1], amp, atol=1e-8, rtol=0)
+    np.testing.assert_allclose(run.poincare[:, 2], 0.0, atol=1e-8)
+
+
+def test_double_crossing_within_one_step_is_found():
+    """Section x = 0.9999 (both directions) of x = cos t is crossed twice within 0.03 time units
+    around every maximum; steps are much longer, yet every crossing must be recorded."""
+    s = Settings(method="dp5", rtol=1e-6, atol=1e-8, transient=0.0, time=20 * np.pi, section="x=0.9999:both",
+                 n_history=2, n_batches=2, h_max=2.0)
+    run = run_orbit("harmonic", {}, (1.0, 0.0), s)
+    assert 20 * np.pi / run.stats["n_steps"] > 5 * 2 * math.acos(0.9999)   # steps span both crossings
+    t_cross = np.sort(np.concatenate([2 * np.pi * np.arange(1, 11) - math.acos(0.9999),
+                                      2 * np.pi * np.arange(0, 10) + math.acos(0.9999)]))
+    assert run.n_crossings == len(t_cross)
+    # crossing times near a turning point are ill-conditioned (dt = dx / x', x' ~ 0.014)
+    np.testing.assert_allclose(run.poincare[:, 0], t_cross, atol=1e-3)
+
+
+@pytest.mark.parametrize("method,tols", [("dp5", (1e-6, 1e-10)), ("paper", (1e-2, 1e-3))])
+def test_adaptive_error_follows_the_tolerance(method, tols):
+    """DP5: rtol; the paper's scheme: its increment bound delta (Eqs. 11-12), so error ~ delta^4."""
+    errs = []
+    for tol in tols:
+        s = Settings(method=method, rtol=tol, atol=tol, transient=0.0, time=30.0, n_history=2, n_batches=2,
+                     h_max=10.0)
+        run = run_orbit("harmonic", {}, (1.0, 0.0), s)
+        assert run.status == "ok"
+        errs.append(max(abs(run.x_final[0] - math.cos(30.0)), abs(run.x_final[1] + math.sin(30.0))))
+    assert errs[1] < errs[0] / 100, errs
+
+
+def test_status_codes_instead_of_exceptions():
+    base = dict(transient=0.0, time=200.0, n_history=2, n_batches=2)
+    run = run_orbit("stickslip", {"beta2": -0.1}, None, Settings(method="dp5", **base))
+    assert run.status == "escaped" and "escape_norm" in run.message
+    run = run_orbit("lorenz", {}, None, Settings(method="dp5", max_steps=50, **base))
+    assert run.status == "max_steps" and run.stats["n_steps"] == 50
+    run = run_orbit("lorenz", {}, None, Settings(method="rk4", h=0.5, **base))   # unstable fixed step
+    assert run.status in ("nonfinite", "escaped")
+
+
+def test_every_method_is_registered_with_a_summary():
+    for name, m in METHODS.items():
+        assert m.name == name and m.summary
+        A, b, c, e, P = tableau_arrays(m)
+        assert np.all(np.isfinite(A)) and np.all(np.isfinite(b))
+        if m.family == L.FAMILY_ERK:
+            assert abs(b.sum() - 1.0) < 1e-12

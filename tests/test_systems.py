@@ -1,0 +1,80 @@
+"""Systems as data: index constants, analytic Jacobians against finite differences, validation."""
+import numpy as np
+import pytest
+
+from stickslip_core.errors import InputError
+from stickslip_core.systems import REGISTRY, get_system, kernels
+
+SMOOTH = [name for name, s in REGISTRY.items() if not s.exact]
+
+
+@pytest.mark.parametrize("name", list(REGISTRY))
+def test_index_constants_match_parameter_names(name):
+    mod = REGISTRY[name].module
+    for i, pname in enumerate(mod.PARAM_NAMES):
+        assert getattr(mod, pname.upper()) == i
+
+
+def _random_states(system, rng, k=20):
+    x0 = np.array(system.default_x0)
+    scale = np.maximum(1.0, np.abs(x0))
+    return [x0 + scale * rng.uniform(-1, 1, system.dim) for _ in range(k)]
+
+
+@pytest.mark.parametrize("name", SMOOTH)
+def test_jacobian_matches_central_differences(name):
+    system = get_system(name)
+    rng = np.random.default_rng(1)
+    params = system.params()
+    if name == "stickslip":
+        params.update(eps=50.0, gamma=0.7, alpha0=0.05, alpha1=0.02, beta2=0.3)
+    p = system.param_vector(params)
+    n = system.dim
+    J = np.zeros((n, n))
+    fp, fm = np.empty(n), np.empty(n)
+    for x in _random_states(system, rng):
+        kernels.jac(system.sid, x, p, J)
+        Jfd = np.empty((n, n))
+        for j in range(n):
+            h = 1e-6 * max(1.0, abs(x[j]))
+            xp, xm = x.copy(), x.copy()
+            xp[j] += h
+            xm[j] -= h
+            kernels.rhs(system.sid, xp, p, fp)
+            kernels.rhs(system.sid, xm, p, fm)
+            Jfd[:, j] = (fp - fm) / (2 * h)
+        err = np.max(np.abs(J - Jfd)) / max(1.0, np.max(np.abs(J)))
+        assert err < 1e-6, (name, x, err)
+
+
+def test_stickslip_rhs_is_eq7_with_the_fixed_signs():
+    """The coupling is +alpha0 (y1' - y2') in the second equation (Eq. 7, not Eq. 8's print)
+    and beta2 > 0 hardens the springs."""
+    s = get_system("stickslip")
+    params = s.params(dict(alpha0=0.5, alpha1=0.0, alpha2=0.0, beta=1.0, beta1=0.0, beta2=0.2, gamma=0.0,
+                           v0=0.0, eps=1e3, xi1=1.0, xi2=1.0))
+    p = s.param_vector(params)
+    out = np.empty(4)
+    # velocities equal to the belt's (v0 = 0): no friction; y1 = 1: restoring -(1 + beta2) + y2
+    kernels.rhs(s.sid, np.array([1.0, 0.0, 0.0, 0.0]), p, out)
+    assert out[1] == pytest.approx(-1.0 - 0.2)
+    assert out[3] == pytest.approx(1.0)
+    # y1' = 1 > y2' = 0: damper pushes mass 2 forward with +alpha0 (y1' - y2'); friction (2/pi) atan(1e3)
+    kernels.rhs(s.sid, np.array([0.0, 1.0, 0.0, 0.0]), p, out)
+    f = 2 / np.pi * np.arctan(1e3)
+    assert out[1] == pytest.approx(-f - 0.5)
+    assert out[3] == pytest.approx(+0.5)
+
+
+def test_bad_parameters_name_the_field():
+    s = get_system("stickslip")
+    with pytest.raises(InputError, match="params.bogus"):
+        s.params({"bogus": 1})
+    with pytest.raises(InputError, match="xi2: must be > 0"):
+        s.params({"xi2": 0})
+    with pytest.raises(InputError, match="finite"):
+        s.params({"gamma": float("inf")})
+    with pytest.raises(InputError, match="x0: needs 4 values"):
+        s.initial_state([1, 2, 3])
+    with pytest.raises(InputError, match="system: unknown system 'nope'"):
+        get_system("nope")
