@@ -55,7 +55,13 @@ def resolve_method(system, params, settings):
         raise InputError("settings.method", f"'exact' needs system stickslip_exact, not {system.name!r}",
                          ", ".join(m for m in METHODS) + ", auto")
     if name == "auto":
-        return "ros34pw2" if ("ros34pw2" in METHODS and stiffness_ratio(system, params) > 50.0) else "dp5"
+        # The stiff solver pays where a mass sticks at a high contraction rate, for lambda1 and
+        # lambda2 only (the lower exponents live in the stiff directions and need small steps
+        # anyway) and at rtol >= 1e-6 (it is of order 3; at 1e-7 it lost on one of four
+        # sticking cases): measured in benchmarks/stiff.py.
+        stiff = (stiffness_ratio(system, params) > 2000.0 and settings.rtol >= 1e-6
+                 and settings.exponents <= system.dim - system.n_contacts)
+        return "ros34pw2" if ("ros34pw2" in METHODS and stiff) else "dp5"
     if name not in METHODS:
         raise InputError("settings.method", f"method {name!r} is not available", ", ".join(METHODS) + ", auto")
     return name

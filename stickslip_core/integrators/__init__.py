@@ -8,13 +8,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import layout
-from .tableaus import DP5, RK4, Tableau
+from .tableaus import DP5, RK4, ROS34PW2, Tableau
 
 
 @dataclass(frozen=True)
 class Method:
     name: str
-    tableau: Tableau
+    tableau: Tableau          # or a RosenbrockTableau (same A, b, c, e, P interface)
     family: int
     controller: int
     summary: str
@@ -33,6 +33,8 @@ METHODS = {
                   "classical Runge-Kutta 4, fixed step h (settings.h)"),
     "paper": Method("paper", RK4, layout.FAMILY_ERK, layout.CTRL_PAPER,
                     "the paper's scheme: RK4 with the increment rule of Eqs. (11)-(12), delta = rtol"),
+    "ros34pw2": Method("ros34pw2", ROS34PW2, layout.FAMILY_ROSENBROCK, layout.CTRL_PI,
+                       "Rang-Angermann ROS34PW2, L-stable Rosenbrock-W 3(2), analytic Jacobian (stiff friction)"),
 }
 
 

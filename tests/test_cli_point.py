@@ -1,0 +1,81 @@
+"""`stickslip point`: the JSON contract and clear one-line errors for bad input."""
+import json
+import math
+import os
+import subprocess
+import sys
+
+import pytest
+
+EXE = [sys.executable, "-m", "stickslip_core.cli"]
+
+
+def _run(*args, timeout=300):
+    return subprocess.run([*EXE, *args], capture_output=True, text=True, timeout=timeout,
+                          env={**os.environ, "PYTHONWARNINGS": "ignore"})
+
+
+def test_point_json_contract():
+    r = _run("point", "--system", "lorenz", "--exponents", "3", "--transient", "10", "--time", "50",
+             "--method", "dp5", "--json")
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    for key in ("exponents", "exponents_stderr", "kaplan_yorke", "divergence_mean", "regime", "period", "poincare",
+                "stick_fraction", "n_steps", "status", "message", "params", "x0", "settings"):
+        assert key in d, key
+    assert d["status"] == "ok" and d["regime"] == "chaotic"
+    assert d["exponents"] == sorted(d["exponents"], reverse=True)
+    assert abs(sum(d["exponents"]) - d["divergence_mean"]) < 1e-5 * 21
+    assert d["params"] == {"sigma": 16.0, "r": 40.0, "b": 4.0}
+    assert d["settings"]["method"] == "dp5" and d["settings"]["time"] == 50.0
+    assert len(d["poincare"]["points"]) == d["poincare"]["n_crossings"] > 5
+    assert all(len(p) == 3 for p in d["poincare"]["points"])
+
+
+def test_escaping_point_is_flagged_fast_without_nan():
+    """The printed (softening) sign of the cubic term: the paper's Fig. 9 set escapes."""
+    r = _run("point", "-p", "beta2=-0.1", "--exponents", "4", "--json", "--method", "dp5")
+    assert r.returncode == 0, r.stderr
+    assert "NaN" not in r.stdout and "Infinity" not in r.stdout
+    d = json.loads(r.stdout)
+    assert d["status"] == "escaped" and d["regime"] == "escaped"
+    assert d["n_steps"] < 10000
+    assert all(v is None for v in d["exponents"])
+
+
+@pytest.mark.parametrize("args,field", [
+    (["-p", "bogus=1"], "-p.bogus"),
+    (["--system", "nope"], "system"),
+    (["--x0", "1,2,3"], "--x0"),
+    (["--x0", "1,2,nan,4"], "--x0"),
+    (["-p", "xi1=0"], "-p.xi1"),
+    (["-p", "xi2=-1"], "-p.xi2"),
+    (["-p", "gamma=nan"], "-p.gamma"),
+    (["--time", "0"], "settings.time"),
+    (["--time", "-5"], "settings.time"),
+    (["--transient", "-1"], "settings.transient"),
+    (["--rtol", "-1e-6"], "settings.rtol"),
+    (["--atol", "0"], "settings.atol"),
+    (["--method", "euler"], "settings.method"),
+    (["--exponents", "7"], "settings.exponents"),
+    (["--section", "q=0"], "settings.section"),
+    (["--section", "y1dot=0:sideways"], "settings.section"),
+    (["--set", "bogus=3"], "settings.bogus"),
+])
+def test_bad_input_exits_nonzero_with_one_line_naming_the_field(args, field):
+    r = _run("point", *args, "--time", "1") if "--time" not in args else _run("point", *args)
+    assert r.returncode != 0
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1, r.stderr
+    assert "Traceback" not in r.stderr
+    assert field in lines[0], lines[0]
+
+
+def test_every_subcommand_has_help():
+    from stickslip_core.cli import SUBCOMMANDS, build_parser
+    parser = build_parser()
+    choices = parser._subparsers._group_actions[0].choices
+    for name in choices:
+        r = _run(name, "--help", timeout=120)
+        assert r.returncode == 0 and "usage:" in r.stdout
+    assert "point" in choices and set(choices) <= set(SUBCOMMANDS)

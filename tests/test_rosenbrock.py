@@ -1,0 +1,417 @@
+"""ROS34PW2 (Rang & Angermann 2005): coefficients, kernel, measured orders, stiffness, and the
+stick-slip model, checked against independent truth (order conditions, scipy's DOP853, analytic
+stick phases, Liouville's formula, published Lorenz exponents, DP5 at tight tolerance)."""
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from stickslip_core.integrators import METHODS, layout as L, tableau_arrays
+from stickslip_core.integrators.control import error_norm, pi_factor
+from stickslip_core.integrators.driver import advance
+from stickslip_core.integrators.rosenbrock import lu_factor, lu_solve, ros_step
+from stickslip_core.integrators.tableaus import ROS34PW2
+from stickslip_core.integrators.variational import extended_rhs
+from stickslip_core.lyapunov import exponents_from_run
+from stickslip_core.orbit import resolve_method, run_orbit
+from stickslip_core.settings import Settings
+from stickslip_core.systems import get_system
+
+TAB = ROS34PW2
+S = TAB.stages
+ONE = np.ones(S)
+A_PACK, B_PACK, C_PACK, E_PACK, _ = tableau_arrays(METHODS["ros34pw2"])
+
+FIG3 = (dict(gamma=3, beta=1, v0=0.2, alpha0=0, alpha1=0, alpha2=0, beta1=0.1, beta2=0.1, xi1=0.1, xi2=0.1),
+        (0.0, 0.2, 0.0, 0.2))
+FIG7 = (dict(gamma=3, beta=0.5, v0=0.2, alpha0=0.1, alpha1=0, alpha2=0, beta1=0.1, beta2=0.1, xi1=0.1, xi2=0.1),
+        (0.0, 0.0, 0.12, 0.0))
+
+
+# --- coefficients -------------------------------------------------------------------------
+
+def w_order_conditions(b, alpha, G):
+    """Residuals of the order conditions of a W-method up to order 3. Derived from the Taylor
+    expansion of k_i = h f(y0 + sum_j alpha_ij k_j) + h T sum_j gamma_ij k_j for an ARBITRARY
+    matrix T (Steihaug & Wolfbrandt 1979; Hairer & Wanner 1996, IV.7): elementary differentials
+    with a T-vertex are absent from the exact solution, so their weights must vanish."""
+    a = alpha @ ONE
+    return {
+        "b e = 1": b @ ONE - 1.0,
+        "b alpha e = 1/2": b @ a - 0.5,
+        "b Gamma e = 0": b @ G @ ONE,
+        "b (alpha e)^2 = 1/3": b @ a ** 2 - 1.0 / 3.0,
+        "b alpha alpha e = 1/6": b @ alpha @ a - 1.0 / 6.0,
+        "b alpha Gamma e = 0": b @ alpha @ G @ ONE,
+        "b Gamma alpha e = 0": b @ G @ a,
+        "b Gamma Gamma e = 0": b @ G @ G @ ONE,
+    }
+
+
+def test_ros34pw2_satisfies_the_w_order_conditions():
+    cond = w_order_conditions(TAB.b_sol, TAB.alpha, TAB.gamma_matrix)
+    assert max(abs(v) for v in cond.values()) < 1e-14, cond          # order 3 for any T
+    emb = w_order_conditions(TAB.b_emb, TAB.alpha, TAB.gamma_matrix)
+    first3 = list(emb)[:3]
+    assert max(abs(emb[k]) for k in first3) < 1e-14, emb               # embedded: order 2 ...
+    assert max(abs(emb[k]) for k in list(emb)[3:]) > 1e-3, emb         # ... and not 3
+    assert (TAB.order, TAB.error_order, METHODS["ros34pw2"].q) == (3, 2, 3.0)
+
+
+def stability_function(b, z):
+    Bm = TAB.alpha + TAB.gamma_matrix
+    return 1.0 + z * (b @ np.linalg.solve(np.eye(S) - z * Bm, ONE))
+
+
+def test_ros34pw2_is_stiffly_accurate_and_l_stable():
+    np.testing.assert_allclose(TAB.b_sol, (TAB.alpha + TAB.gamma_matrix)[-1], atol=1e-15)
+    np.testing.assert_allclose(np.diag(TAB.gamma_matrix), TAB.gamma, rtol=0)   # one LU per step
+    # A-stable: the only pole, 1/gamma, lies in the right half-plane, and |R| <= 1 on the
+    # imaginary axis (maximum principle); L-stable: R(-inf) = 0.
+    y = np.concatenate([-np.logspace(-3, 8, 400), np.logspace(-3, 8, 400)])
+    assert max(abs(stability_function(TAB.b_sol, 1j * v)) for v in y) <= 1.0 + 1e-12
+    assert abs(stability_function(TAB.b_sol, -1e12)) < 1e-10
+    assert abs(stability_function(TAB.b_sol, -1.0) - math.exp(-1.0)) < 1e-2
+
+
+# --- numpy references of the method (the published k-form and the kernel's u-form) --------
+
+def lorenz_f(x, sigma=16.0, r=40.0, b=4.0):
+    return np.array([sigma * (x[1] - x[0]), r * x[0] - x[1] - x[0] * x[2], x[0] * x[1] - b * x[2]])
+
+
+def lorenz_j(x, sigma=16.0, r=40.0, b=4.0):
+    return np.array([[-sigma, sigma, 0.0], [r - x[2], -1.0, -x[0]], [x[1], x[0], -b]])
+
+
+def k_form_step(f, T, y, h):
+    """The method as printed: (I - h gamma T) k_i = h f(y + sum alpha_ij k_j) + h T sum gamma_ij k_j."""
+    M = np.eye(y.size) - h * TAB.gamma * T
+    k = []
+    for i in range(S):
+        Yi = y + sum(TAB.alpha[i, j] * k[j] for j in range(i))
+        rhs = h * f(Yi) + h * T @ sum((TAB.gamma_matrix[i, j] * k[j] for j in range(i)), np.zeros_like(y))
+        k.append(np.linalg.solve(M, rhs))
+    return y + sum(TAB.b_sol[i] * k[i] for i in range(S)), y + sum(TAB.b_emb[i] * k[i] for i in range(S))
+
+
+def u_form_step(f, T, y, h):
+    """The transformed method with the packed driver arrays (what ros_step computes); returns
+    (y1, raw error estimate)."""
+    gam = C_PACK[S]
+    M = np.eye(y.size) / (h * gam) - T
+    u = []
+    for i in range(S):
+        Yi = y + sum(A_PACK[i, j] * u[j] for j in range(i))
+        rhs = f(Yi) + sum((A_PACK[S + i, j] * u[j] / h for j in range(i)), np.zeros_like(y))
+        u.append(np.linalg.solve(M, rhs))
+    return y + sum(B_PACK[i] * u[i] for i in range(S)), sum(E_PACK[i] * u[i] for i in range(S))
+
+
+def test_packed_arrays_are_the_published_method():
+    """The transformation u_i = sum gamma_ij k_j (Hairer & Wanner 1996, Eq. 7.25) with the
+    packed arrays gives the published method bit for bit up to rounding, for any T."""
+    rng = np.random.default_rng(1)
+    y = np.array([1.0, 2.0, 25.0])
+    T = lorenz_j(y) + rng.normal(size=(3, 3)) * 3.0
+    for h in (1e-3, 0.02):
+        y1, yhat = k_form_step(lorenz_f, T, y, h)
+        u1, err = u_form_step(lorenz_f, T, y, h)
+        np.testing.assert_allclose(u1, y1, rtol=1e-13, atol=1e-13)
+        np.testing.assert_allclose(err, y1 - yhat, rtol=1e-10, atol=1e-13)   # y1 - yhat cancels digits
+
+
+def test_lu_with_partial_pivoting_solves_like_numpy():
+    rng = np.random.default_rng(2)
+    for M in (rng.normal(size=(4, 4)), np.array([[0.0, 1, 2], [1, 0, 3], [4, -3, 8.0]])):
+        n = M.shape[0]
+        LU = M.copy()
+        piv = np.zeros(n, dtype=np.int64)
+        assert lu_factor(LU, n, piv)
+        x = rng.normal(size=n + 2)
+        rhs = x.copy()
+        lu_solve(LU, n, piv, x, 2)      # solves the block at offset 2
+        np.testing.assert_allclose(x[2:], np.linalg.solve(M, rhs[2:]), rtol=1e-12)
+        np.testing.assert_array_equal(x[:2], rhs[:2])
+    assert not lu_factor(np.zeros((3, 3)), 3, np.zeros(3, dtype=np.int64))
+
+
+def _kernel_arrays(n, m):
+    N = n * (1 + m) + 1
+    return dict(K=np.zeros((S + 1, N)), W=np.zeros((S + 1, N)), z_new=np.zeros(N), z_tmp=np.zeros(N),
+                err=np.zeros(N), J=np.zeros((n, n)), LU=np.zeros((n, n)), piv=np.zeros(n, dtype=np.int64),
+                counts=np.zeros(2, dtype=np.int64))
+
+
+def _kernel_step(sid, p, z, h, n, m, need_div, w):
+    ros_step(sid, p, z, h, A_PACK, B_PACK, C_PACK, E_PACK, n, m, need_div, w["K"], w["W"], w["z_new"],
+             w["z_tmp"], w["err"], w["J"], w["LU"], w["piv"], w["counts"])
+
+
+def test_kernel_is_the_reference_step_with_the_filtered_error():
+    lor = get_system("lorenz")
+    p = lor.param_vector(lor.params())
+    z = np.array([1.0, 2.0, 25.0, 0.0])
+    w = _kernel_arrays(3, 0)
+    extended_rhs(lor.sid, p, z, 3, 0, False, w["K"][0], w["J"])
+    h = 0.01
+    _kernel_step(lor.sid, p, z, h, 3, 0, False, w)
+    y1, raw = u_form_step(lorenz_f, lorenz_j(z[:3]), z[:3], h)
+    np.testing.assert_allclose(w["z_new"][:3], y1, rtol=1e-13)
+    # the error estimate is filtered by (I - h gamma J)^-1 (Shampine 1980)
+    filt = np.linalg.solve(np.eye(3) - h * TAB.gamma * lorenz_j(z[:3]), raw)
+    np.testing.assert_allclose(w["err"][:3], filt, rtol=1e-10, atol=1e-16)
+    np.testing.assert_allclose(w["K"][S][:3], lorenz_f(w["z_new"][:3]), rtol=1e-14)   # FSAL slot
+    assert tuple(w["counts"]) == (S, 1)     # 4 RHS (3 stages + f(y1)), 1 Jacobian
+
+
+# --- measured orders -----------------------------------------------------------------------
+
+def _lorenz_extended_reference(z0, T):
+    """State, one tangent vector and the divergence integral by scipy's DOP853 at 1e-13."""
+    def F(t, z):
+        x, v = z[:3], z[3:6]
+        J = lorenz_j(x)
+        return np.concatenate([lorenz_f(x), J @ v, [np.trace(J)]])
+    return solve_ivp(F, (0.0, T), z0, method="DOP853", rtol=1e-13, atol=1e-13).y[:, -1]
+
+
+def _kernel_fixed_steps(z0, T, nsteps):
+    lor = get_system("lorenz")
+    p = lor.param_vector(lor.params())
+    n, m = 3, 1
+    w = _kernel_arrays(n, m)
+    z = z0.copy()
+    extended_rhs(lor.sid, p, z, n, m, True, w["K"][0], w["J"])
+    h = T / nsteps
+    for _ in range(nsteps):
+        _kernel_step(lor.sid, p, z, h, n, m, True, w)
+        z[:] = w["z_new"]
+        w["K"][0] = w["K"][S]
+    return z
+
+
+def test_measured_order_three_for_state_and_tangent_vector():
+    """The tangent vector is advanced with the block-diagonal T = diag(J, J, 0), i.e. without
+    the Hessian coupling d(J v)/dx: the W-property keeps order 3 for it, too."""
+    z0 = np.array([1.0, 1.0, 20.0, 0.6, -0.8, 0.0, 0.0])
+    T = 0.5
+    ref = _lorenz_extended_reference(z0, T)
+    errs_x, errs_v = [], []
+    for nsteps in (100, 200, 400):
+        z = _kernel_fixed_steps(z0, T, nsteps)
+        errs_x.append(np.max(np.abs(z[:3] - ref[:3])))
+        errs_v.append(np.max(np.abs(z[3:6] - ref[3:6])))
+    for errs in (errs_x, errs_v):
+        rate = math.log2(errs[-2] / errs[-1])
+        assert abs(rate - 3.0) < 0.3, (errs, rate)
+
+
+def test_order_is_kept_with_a_perturbed_jacobian():
+    """W-property: with T = J + a fixed O(|J|) perturbation the measured order is still 3."""
+    rng = np.random.default_rng(3)
+    D = rng.normal(size=(3, 3)) * 10.0
+    y0 = np.array([1.0, 1.0, 20.0])
+    T_end = 0.5
+    ref = solve_ivp(lambda t, y: lorenz_f(y), (0.0, T_end), y0, method="DOP853", rtol=1e-13, atol=1e-13).y[:, -1]
+    errs = {}
+    for label, pert in (("exact", 0.0), ("perturbed", 1.0)):
+        errs[label] = []
+        for nsteps in (100, 200, 400):
+            y, h = y0.copy(), T_end / nsteps
+            for _ in range(nsteps):
+                y = u_form_step(lorenz_f, lorenz_j(y) + pert * D, y, h)[0]
+            errs[label].append(np.max(np.abs(y - ref)))
+        rate = math.log2(errs[label][-2] / errs[label][-1])
+        assert abs(rate - 3.0) < 0.3, (label, errs[label], rate)
+    assert abs(errs["perturbed"][-1] / errs["exact"][-1] - 1.0) > 0.1    # the perturbation is felt
+
+
+def _harmonic_fixed_step(h, T=10.0):
+    """x'' = -x, x(0) = 1, v(0) = 0 through the driver with fixed steps h: the error at T
+    against cos/sin, and that of the section x = 0 downwards (t = pi/2 + 2 pi k, v = -1)."""
+    sysm = get_system("harmonic")
+    p = sysm.param_vector(sysm.params())
+    cfg = np.zeros(L.N_CFG)
+    cfg[[L.RTOL, L.ATOL, L.H_MAX, L.ESCAPE_NORM, L.H_FIXED]] = [1e-6, 1e-6, 10.0, 1e9, h]
+    icfg = np.zeros(L.N_ICFG, dtype=np.int64)
+    icfg[L.MAX_STEPS] = 10**8
+    icfg[L.CONTROLLER] = L.CTRL_FIXED
+    icfg[L.FAMILY] = L.FAMILY_ROSENBROCK
+    icfg[L.SECTION_INDEX] = 0
+    icfg[L.SECTION_DIRECTION] = L.DIR_DOWN
+    z = np.array([1.0, 0.0, 0.0])
+    poinc = np.zeros((16, 3))
+    stats = np.zeros(L.N_STATS, dtype=np.int64)
+    _, _, _, _, P = tableau_arrays(METHODS["ros34pw2"])
+    status, t = advance(sysm.sid, p, A_PACK, B_PACK, C_PACK, E_PACK, P, 3.0, cfg, icfg, z, 0.0, T, True,
+                        np.zeros(L.ACC_LOG0 + 1), poinc, stats, np.zeros(L.N_CSTATE))
+    assert status == L.OK and t == T and stats[L.N_DECOMP] == stats[L.N_STEPS]
+    k = stats[L.N_STORED]
+    t_exact = np.pi / 2 + 2 * np.pi * np.arange(k)      # x = cos t crosses 0 downwards
+    sec_err = max(np.max(np.abs(poinc[:k, 0] - t_exact)), np.max(np.abs(poinc[:k, 2] + 1)))
+    return max(abs(z[0] - math.cos(T)), abs(z[1] + math.sin(T))), sec_err
+
+
+def test_measured_order_three_on_the_harmonic_oscillator_through_the_driver():
+    """Known solution x = cos t; the section points come from the cubic Hermite interpolant."""
+    errs = [_harmonic_fixed_step(h) for h in (0.1, 0.05, 0.025)]
+    rate = math.log2(errs[-2][0] / errs[-1][0])
+    assert abs(rate - 3.0) < 0.3, errs
+    assert math.log2(errs[-2][1] / errs[-1][1]) > 2.7, errs
+
+
+# --- stiffness -----------------------------------------------------------------------------
+
+LAMBDA_PR = 1e6
+
+
+def _pr_f(Y):
+    """y' = -1e6 (y - cos t), autonomised: Y = (y, t)."""
+    return np.array([-LAMBDA_PR * (Y[0] - math.cos(Y[1])), 1.0])
+
+
+def _pr_j(Y):
+    return np.array([[-LAMBDA_PR, -LAMBDA_PR * math.sin(Y[1])], [0.0, 0.0]])
+
+
+def _pr_exact(t, y0=0.0):
+    lam = LAMBDA_PR
+    return lam * (lam * math.cos(t) + math.sin(t)) / (lam ** 2 + 1) + (y0 - lam ** 2 / (lam ** 2 + 1)) * math.exp(-lam * t)
+
+
+def test_l_stable_on_a_stiff_forced_problem_without_step_size_collapse():
+    """y' = -1e6 (y - cos t), y(0) = 0 (off the slow manifold by 1), adaptive steps with the
+    project's error norm and PI controller and the filtered estimate: steps grow to the slow
+    scale (h lambda ~ 1e5), the transient is damped, and the solution is accurate."""
+    rtol = atol = 1e-6
+    Y = np.array([0.0, 0.0])
+    h, err_old, t_end = 1e-4, 1e-4, 10.0
+    n_acc = n_rej = 0
+    max_err, h_max_seen = 0.0, 0.0
+    while Y[1] < t_end:
+        h = min(h, t_end - Y[1])
+        T = _pr_j(Y)
+        y1, raw = u_form_step(_pr_f, T, Y, h)
+        est = np.linalg.solve(np.eye(2) - h * TAB.gamma * T, raw)
+        en = error_norm(est, Y, y1, 1, rtol, atol)
+        ok = en <= 1.0
+        fac = pi_factor(en, err_old, 3.0, ok)
+        if ok:
+            err_old = max(en, 1e-4)
+            Y = y1
+            n_acc += 1
+            h_max_seen = max(h_max_seen, h)
+            if Y[1] > 1e-3:
+                max_err = max(max_err, abs(Y[0] - _pr_exact(Y[1])))
+        else:
+            n_rej += 1
+        h *= fac
+        assert n_acc + n_rej < 5000, "step size collapsed"
+    assert n_acc < 500 and h_max_seen > 0.05      # steps of the slow scale, h lambda > 5e4
+    assert max_err < 1e-5, max_err
+
+
+def test_stick_phase_at_contraction_rate_1e6_is_cheap_and_exact():
+    """Fig. 3's masses start on the belt (y = 0, y' = v0) and stay stuck until the spring force
+    beta1 y + beta2 y^3 reaches the static limit (y ~ 2 at t ~ 10): meanwhile y(t) = v0 t up
+    to the creep w = O(1/eps). With eps chosen so that (2/pi) eps / xi = 1e6, explicit steps
+    would be < 3.3e-6 (2.4e6 of them up to t = 8)."""
+    params, x0 = FIG3
+    params = dict(params, eps=1e6 * 0.1 * math.pi / 2)
+    s = Settings(method="ros34pw2", rtol=1e-6, atol=1e-8, transient=0.0, time=8.0, n_history=2, n_batches=2)
+    run = run_orbit("stickslip", params, x0, s)
+    assert run.status == "ok"
+    assert run.stats["n_steps"] < 400, run.stats
+    np.testing.assert_allclose(run.x_final, [1.6, 0.2, 1.6, 0.2], atol=1e-4)
+    np.testing.assert_allclose(run.stick_time / 8.0, 1.0)
+
+
+# --- the stick-slip model at eps = 1e3 -----------------------------------------------------
+
+def _run(params_x0, method, rtol, T, m=1, **kw):
+    params, x0 = params_x0
+    s = Settings(method=method, rtol=rtol, atol=rtol * 1e-2, transient=0.0, time=T, exponents=m,
+                 n_history=10, n_batches=5, **kw)
+    run = run_orbit("stickslip", params, x0, s)
+    assert run.status == "ok", run.message
+    return run
+
+
+def test_sticking_fig3_agrees_with_dp5_at_20x_fewer_steps():
+    T = 50.0
+    ros = _run(FIG3, "ros34pw2", 1e-5, T)
+    dp5 = _run(FIG3, "dp5", 1e-5, T)
+    ref = _run(FIG3, "dp5", 1e-10, T)
+    assert np.all(ros.stick_time / T > 0.8)                          # it really sticks
+    lam = [exponents_from_run(r).values[0] for r in (ros, ref)]
+    assert abs(lam[0] - lam[1]) < 2e-5, lam
+    assert len(ros.poincare) == len(ref.poincare) >= 3
+    np.testing.assert_allclose(ros.poincare[:, 0], ref.poincare[:, 0], atol=1e-4)   # phase error ~ rtol T
+    np.testing.assert_allclose(ros.poincare[:, 1:], ref.poincare[:, 1:], atol=1e-5)
+    assert dp5.stats["n_steps"] > 20 * ros.stats["n_steps"], (dp5.stats, ros.stats)
+
+
+def test_full_spectrum_of_a_sticking_case_obeys_liouville():
+    """Fig. 7 (both masses stick at first): sum of the four exponents = mean divergence."""
+    run = _run(FIG7, "ros34pw2", 1e-6, 2.0, m=4)
+    ex = exponents_from_run(run)
+    assert np.all(run.stick_time / 2.0 > 0.5)
+    assert abs(ex.values.sum() - ex.divergence_mean) < 1e-5 * abs(ex.divergence_mean), (ex.values, ex.divergence_mean)
+    assert ex.values[-1] < -1000.0                                    # the stiff contraction
+
+
+def test_symmetric_saddle_cycle_stays_on_its_invariant_subspace():
+    """Fig. 3 is symmetric (xi1 = xi2, alpha1 = alpha2, beta = 1) and starts on y1 = y2, a
+    transversally unstable cycle (lambda1 > 0). The exact flow and DP5 stay on the subspace; the
+    Rosenbrock step must too (symmetrised solves), while a 1e-9 nudge must still leave it."""
+    T = 300.0
+    run = _run(FIG3, "ros34pw2", 1e-5, T)
+    assert run.x_final[0] == run.x_final[2] and run.x_final[1] == run.x_final[3]
+    assert np.array_equal(run.poincare[:, 1], run.poincare[:, 3])
+    lam1 = exponents_from_run(run).values[0]
+    assert lam1 > 0.05
+    params, x0 = FIG3
+    nudged = _run((params, (0.0, 0.2, 1e-9, 0.2)), "ros34pw2", 1e-5, T)
+    assert np.max(np.abs(nudged.poincare[:, 1] - nudged.poincare[:, 3])) > 1e-3
+
+
+def test_lorenz_exponents_by_ros34pw2():
+    s = Settings(method="ros34pw2", rtol=1e-6, atol=1e-8, transient=20.0, time=500.0, exponents=3,
+                 section="z=35:-", n_history=20, n_batches=10)
+    ex = exponents_from_run(run_orbit("lorenz", None, None, s))
+    np.testing.assert_allclose(ex.values, [1.37, 0.0, -22.37], atol=0.02)
+    assert abs(ex.values.sum() - ex.divergence_mean) < 1e-4 * 21.0
+
+
+def test_auto_picks_the_stiff_solver_only_where_it_pays():
+    sysm = get_system("stickslip")
+    fig7 = sysm.params(FIG7[0])
+    assert resolve_method(sysm, fig7, Settings(method="auto", rtol=1e-6, exponents=1)) == "ros34pw2"
+    assert resolve_method(sysm, fig7, Settings(method="auto", rtol=1e-6, exponents=2)) == "ros34pw2"
+    # the lower exponents live in the stiff directions: they need small steps anyway
+    assert resolve_method(sysm, fig7, Settings(method="auto", rtol=1e-6, exponents=4)) == "dp5"
+    # third order loses to DP5's fifth at tight tolerances
+    assert resolve_method(sysm, fig7, Settings(method="auto", rtol=1e-8, exponents=1)) == "dp5"
+    # the Fig. 9 default point (contraction rate 637, it does not stick)
+    assert resolve_method(sysm, sysm.params(), Settings(method="auto", rtol=1e-6, exponents=1)) == "dp5"
+    assert resolve_method(get_system("lorenz"), get_system("lorenz").params(), Settings(method="auto")) == "dp5"
+
+
+@pytest.mark.extensive
+@pytest.mark.parametrize("case", ["fig17", "fig18"])
+def test_long_sticking_runs_agree_with_dp5(case):
+    """2000 time units of Figs. 17 (periodic) and 18 (chaotic): lambda1 of ROS34PW2 at rtol 1e-6
+    and of DP5 at 1e-9 agree within the batch-means error (plus 1e-4), at far fewer steps."""
+    cases = {
+        "fig17": (dict(gamma=3, beta=0.04, v0=0.2, alpha0=0.1, alpha1=0.03, alpha2=0, beta1=0.31, beta2=0.1,
+                       xi1=0.12, xi2=2), (0.0, 0.7, 0.0, 0.0)),
+        "fig18": (dict(gamma=2.09, beta=0.984, v0=0.043, alpha0=0.01, alpha1=0, alpha2=0.015, beta1=0.31,
+                       beta2=0.108, xi1=0.07, xi2=2.23), (0.0, 5.0, 0.0, -5.0)),
+    }
+    ros = _run(cases[case], "ros34pw2", 1e-6, 2000.0)
+    dp5 = _run(cases[case], "dp5", 1e-9, 2000.0)
+    a, b = exponents_from_run(ros), exponents_from_run(dp5)
+    assert abs(a.values[0] - b.values[0]) < 3 * max(a.stderr[0], b.stderr[0]) + 1e-4, (a.values, b.values, a.stderr)
+    assert dp5.stats["n_steps"] > 3 * ros.stats["n_steps"]
