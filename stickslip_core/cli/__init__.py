@@ -14,8 +14,8 @@ SUBCOMMANDS = ("point", "sweep", "merge", "render", "info", "bench")
 
 def build_parser():
     from .. import __version__
-    parser = argparse.ArgumentParser(prog="stickslip", description=__doc__.splitlines()[0].rstrip(":") +
-                                     ": bifurcation atlases of a 2-DOF stick-slip oscillator.")
+    parser = argparse.ArgumentParser(prog="stickslip", description="Bifurcation atlases of a two-degree-of-freedom "
+                                     "stick-slip friction oscillator: points, sweeps, atlases, figures, benchmarks.")
     parser.add_argument("--version", action="version", version=f"stickslip {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True

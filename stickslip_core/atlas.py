@@ -1,0 +1,719 @@
+"""Atlases: per-point results of a scene's grid in one netCDF4/HDF5 file, and the chunk files
+they are merged from.
+
+Everything here is written and read through h5netcdf (h5py underneath), so one process loads
+one HDF5 library. Files are written under a temporary name in the target directory and renamed
+(``os.replace``, atomic on POSIX): a file that exists is complete.
+
+* ``Layout(scene)`` -- the variables a scene stores (``VARIABLES``; the names that rendering
+  and the workflow rely on), with their extra dimensions (``exponent``, ``mass``, ``crossing``,
+  ``state``), units and long names; it turns a ``point.PointResult`` into a record.
+* ``write_chunk`` -- one chunk's records along a ``point`` dimension, with every point's full
+  parameter vector, so that a chunk can be placed into any scene's grid that contains its points.
+* ``merge_chunks`` -- streams chunk by chunk into the atlas (memory: one chunk), placing points
+  by exact parameter values, refusing overlaps, gaps, foreign points and mismatched settings.
+* ``open_atlas`` / ``poincare_points`` / ``summary`` -- the query side.
+
+Atlas layout: grid dimensions ``(branch,) + swept parameters`` (``branch`` = up/down, in mode
+follow only), then per-variable extra dimensions. ``regime`` and ``status`` are int8 flags
+(CF ``flag_values``/``flag_meanings``); ``open_atlas`` decodes them to strings.
+"""
+import datetime as _dt
+import json
+import os
+import socket
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import __version__
+from .errors import InputError
+from .regimes import CODE as REGIME_CODE, REGIMES
+
+STATUS = ("ok", "escaped", "max_steps", "step_underflow", "nonfinite", "max_wall", "error")
+STATUS_CODE = {s: i for i, s in enumerate(STATUS)}
+TIMING_VARIABLES = ("wall_s",)
+# Attributes that depend on how and when an atlas was made, not on the scene: left out when
+# atlases are compared for identity.
+VOLATILE_ATTRS = ("history", "date_created", "mpi_size", "n_chunks", "chunk_keys", "chunk_index",
+                  "chunk_key", "host", "timing", "schedule", "mpi_library")
+CONVENTIONS = "CF-1.8"
+
+
+@dataclass(frozen=True)
+class Var:
+    name: str
+    dtype: str                  # numpy dtype, or "str" for a variable-length string
+    extra: tuple                # extra dimensions after the grid (or point) dimensions
+    units: str
+    long_name: str
+    fill: object                # value of a point that failed before producing it
+    attrs: dict = field(default_factory=dict)
+
+
+def _flags(names):
+    return {"flag_values": np.arange(len(names), dtype=np.int8), "flag_meanings": " ".join(names)}
+
+
+def _variables(m, M, n_mass, n_cross):
+    """The stored variables: always the first block, the rest as needs ask."""
+    v = [
+        Var("regime", "i1", (), "1", "dynamical regime", REGIME_CODE["failed"], _flags(REGIMES)),
+        Var("period", "i4", (), "1", "period in section crossings (0: not periodic)", 0),
+        Var("transversally_unstable", "i1", (), "1",
+            "periodic in the section but lambda_max > 0 (saddle cycle)", 0, {"dtype": "bool"}),
+        Var("n_crossings", "i8", (), "1", "section crossings after the transient (all counted)", 0),
+        Var("x_start", "f8", ("state",), "1", "state the point started from", np.nan),
+        Var("x_final", "f8", ("state",), "1", "state at the end of the integration", np.nan),
+        Var("averaged_time", "f8", (), "1", "averaging time actually integrated after the transient", np.nan),
+        Var("n_steps", "i8", (), "1", "accepted integration steps", 0),
+        Var("wall_s", "f8", (), "s", "wall-clock time of the point", np.nan),
+        Var("status", "i1", (), "1", "status of the point's computation", STATUS_CODE["error"], _flags(STATUS)),
+        Var("message", "str", (), "1", "reason of a non-ok status, or the classifier's note", ""),
+    ]
+    if m >= 1:
+        v += [
+            Var("lambda_max", "f8", (), "1", "largest Lyapunov exponent (per unit of dimensionless time)", np.nan),
+            Var("lambda_max_stderr", "f8", (), "1", "standard error of lambda_max (batch means)", np.nan),
+            Var("kaplan_yorke", "f8", (), "1",
+                "Kaplan-Yorke dimension (nan when not determined by the exponents computed)", np.nan),
+            Var("divergence_mean", "f8", (), "1", "time average of the Jacobian's trace (sum of all exponents)",
+                np.nan),
+        ]
+    if M:
+        v += [Var("spectrum", "f8", ("exponent",), "1", "Lyapunov exponents, descending", np.nan),
+              Var("spectrum_stderr", "f8", ("exponent",), "1", "standard errors of the exponents", np.nan)]
+    if n_mass:
+        v.append(Var("stick_fraction", "f8", ("mass",), "1", "fraction of the averaging time each mass sticks",
+                     np.nan))
+    if n_cross:
+        v += [Var("poincare", "f8", ("crossing", "state"), "1",
+                  "Poincare section points (state at each crossing; NaN-padded beyond n_crossings)", np.nan),
+              Var("poincare_t", "f8", ("crossing",), "1", "time of each section crossing (NaN-padded)", np.nan)]
+    return tuple(v)
+
+
+class Layout:
+    """What a scene stores, and how a point's result becomes a record of it."""
+
+    def __init__(self, scene):
+        self.scene = scene
+        sysm = scene.system
+        self.state_names = tuple(sysm.state_names)
+        self.n = sysm.dim
+        self.m = scene.settings.exponents
+        self.M = scene.needs.spectrum
+        self.n_mass = sysm.n_contacts if scene.needs.stick_fraction else 0
+        self.n_cross = scene.settings.max_poincare if scene.needs.poincare else 0
+        self.variables = _variables(self.m, self.M, self.n_mass, self.n_cross)
+        self.extra_sizes = {"state": self.n, "exponent": self.M, "mass": self.n_mass, "crossing": self.n_cross}
+
+    def shape_of(self, var):
+        return tuple(self.extra_sizes[d] for d in var.extra)
+
+    def record(self, result, x_start, wall_s):
+        """A record (dict name -> value) of a ``PointResult``; Poincare rows are not padded."""
+        r = {
+            "regime": result.regime_code, "period": result.period,
+            "transversally_unstable": int(bool(result.transversally_unstable)),
+            "n_crossings": result.n_crossings, "x_start": np.asarray(x_start, float),
+            "x_final": np.asarray(result.x_final, float), "averaged_time": result.averaged_time,
+            "n_steps": result.n_steps, "wall_s": wall_s,
+            "status": STATUS_CODE.get(result.status, STATUS_CODE["error"]),
+            "message": result.message if result.status in STATUS_CODE else
+            f"unknown status {result.status!r}: {result.message}",
+        }
+        ex, se = np.asarray(result.exponents, float), np.asarray(result.exponents_stderr, float)
+        if self.m >= 1:
+            r["lambda_max"] = float(ex[0]) if ex.size else np.nan
+            r["lambda_max_stderr"] = float(se[0]) if se.size else np.nan
+            r["kaplan_yorke"] = result.kaplan_yorke
+            r["divergence_mean"] = result.divergence_mean
+        if self.M:
+            r["spectrum"] = _pad(ex[:self.M], self.M)
+            r["spectrum_stderr"] = _pad(se[:self.M], self.M)
+        if self.n_mass:
+            r["stick_fraction"] = np.asarray(result.stick_fraction, float)
+        if self.n_cross:
+            r["poincare"] = np.asarray(result.poincare[:self.n_cross, 1:], float)
+            r["poincare_t"] = np.asarray(result.poincare[:self.n_cross, 0], float)
+        return r
+
+    def error_record(self, x_start, wall_s, message, status="error"):
+        """The record of a point whose computation raised: fill values, the status and the reason."""
+        r = {v.name: (np.full(self.shape_of(v), v.fill) if v.extra else v.fill) for v in self.variables}
+        r.update(x_start=np.asarray(x_start, float), wall_s=wall_s, status=STATUS_CODE[status], message=message)
+        if self.n_cross:
+            r["poincare"] = np.zeros((0, self.n))
+            r["poincare_t"] = np.zeros(0)
+        return r
+
+
+def _pad(a, k):
+    out = np.full(k, np.nan)
+    out[:a.size] = a
+    return out
+
+
+# --------------------------------------------------------------------------- file helpers
+
+def _string_dtype():
+    import h5py
+    return h5py.string_dtype()
+
+
+def _decode(a):
+    a = np.asarray(a, dtype=object)
+    return np.array([x.decode() if isinstance(x, bytes) else str(x) for x in a.ravel()], dtype=object).reshape(a.shape)
+
+
+def _tmp_name(path):
+    path = Path(path)
+    return path.with_name(f".{path.name}.tmp-{socket.gethostname()}-{os.getpid()}")
+
+
+def _chunk_shape(shape, inner, target_bytes=1 << 18):
+    """HDF5 chunk of a padded per-point variable: whole points (``inner`` trailing dims), as
+    many along the last grid (or point) dimension as fit ~256 KiB, one along the others."""
+    per_point = 8 * int(np.prod(inner)) if inner else 8
+    outer = list(shape[:len(shape) - len(inner)])
+    if not outer or 0 in shape:
+        return None
+    lead = [1] * (len(outer) - 1)
+    return tuple(lead + [max(1, min(outer[-1], target_bytes // per_point))] + list(inner))
+
+
+def _create(f, name, dims, dtype, data=None, chunks=None, compress=False):
+    kw = {}
+    if compress:
+        kw = dict(compression="gzip", compression_opts=1, shuffle=True)
+    dt = _string_dtype() if dtype == "str" else np.dtype(dtype)
+    if data is not None and dtype == "str":
+        data = np.asarray(data, dtype=object)
+    return f.create_variable(name, dims, dt, data=data, chunks=chunks, **kw)
+
+
+def git_commit():
+    """Commit of the checkout the package runs from (read from .git, no git process), or ''."""
+    try:
+        root = Path(__file__).resolve().parent.parent
+        git = root / ".git"
+        if git.is_file():       # a worktree: "gitdir: PATH"
+            git = Path(git.read_text().split(":", 1)[1].strip())
+        head = (git / "HEAD").read_text().strip()
+        if not head.startswith("ref:"):
+            return head
+        ref = head.split(":", 1)[1].strip()
+        if (git / ref).is_file():
+            return (git / ref).read_text().strip()
+        packed = git / "packed-refs"
+        if packed.is_file():
+            for line in packed.read_text().splitlines():
+                if line.endswith(" " + ref):
+                    return line.split()[0]
+    except (OSError, IndexError):
+        pass
+    return ""
+
+
+def _now():
+    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+
+
+def provenance(scene, command):
+    """Global attributes: conventions, title, source, history, the scene, every fixed parameter,
+    the settings and what was computed, the git commit, the time made."""
+    now = _now()
+    attrs = {
+        "Conventions": CONVENTIONS,
+        "title": scene.title,
+        "source": f"stickslip {__version__}",
+        "history": f"{now}: {command}",
+        "date_created": now,
+        "scene_name": scene.name,
+        "scene": scene.to_yaml(),
+        "system": scene.system.name,
+        "mode": scene.mode,
+        "swept": " ".join(a.name for a in scene.axes),
+        "settings": json.dumps(scene.settings.to_dict(), sort_keys=True),
+        "needs": json.dumps(scene.needs.to_list()),
+        "exponents": np.int64(scene.settings.exponents),
+        "x0": np.asarray(scene.x0, float),
+        "state_names": " ".join(scene.system.state_names),
+    }
+    if scene.mode == "follow":
+        attrs["follow_axis"] = scene.follow_axis
+        attrs["follow_directions"] = " ".join(scene.directions)
+    for k, v in scene.fixed.items():
+        attrs[k] = float(v)
+    commit = git_commit()
+    if commit:
+        attrs["git_commit"] = commit
+    return attrs
+
+
+def _var_attrs(var):
+    a = {"units": var.units, "long_name": var.long_name}
+    a.update(var.attrs)
+    return a
+
+
+def _extra_coords(f, layout, names):
+    """Coordinate variables of the extra dimensions in use."""
+    f.dimensions.update({d: layout.extra_sizes[d] for d in names})
+    if "state" in names:
+        v = _create(f, "state", ("state",), "str", data=np.array(layout.state_names, dtype=object))
+        v.attrs.update(long_name="state component", units="1")
+    if "exponent" in names:
+        v = _create(f, "exponent", ("exponent",), "i4", data=np.arange(1, layout.M + 1, dtype=np.int32))
+        v.attrs.update(long_name="exponent number (1: largest)", units="1")
+    if "mass" in names:
+        v = _create(f, "mass", ("mass",), "i4", data=np.arange(1, layout.n_mass + 1, dtype=np.int32))
+        v.attrs.update(long_name="mass (friction contact) number", units="1")
+    if "crossing" in names:
+        v = _create(f, "crossing", ("crossing",), "i4", data=np.arange(layout.n_cross, dtype=np.int32))
+        v.attrs.update(long_name="section crossing number after the transient", units="1")
+
+
+def _used_extra(layout):
+    return [d for d in ("state", "exponent", "mass", "crossing") if any(d in v.extra for v in layout.variables)]
+
+
+def _stack(layout, records):
+    """Records -> dict name -> array with leading point dimension (Poincare rows padded)."""
+    k = len(records)
+    out = {}
+    for v in layout.variables:
+        shp = (k,) + layout.shape_of(v)
+        if v.dtype == "str":
+            out[v.name] = np.array([r[v.name] for r in records], dtype=object).reshape(shp)
+            continue
+        a = np.full(shp, v.fill, dtype=v.dtype) if v.name not in ("poincare", "poincare_t") else np.full(shp, np.nan)
+        for i, r in enumerate(records):
+            x = np.asarray(r[v.name])
+            if v.name in ("poincare", "poincare_t"):
+                a[i, :x.shape[0]] = x
+            else:
+                a[i] = x
+        out[v.name] = a
+    return out
+
+
+# --------------------------------------------------------------------------- chunk files
+
+def write_chunk(path, scene, chunk, records, meta=None):
+    """Write chunk ``chunk`` (a ``scene.Chunk``) with one record per point, in the chunk's point
+    order, to ``path`` (temporary name, then renamed). ``meta``: extra (volatile) attributes."""
+    import h5netcdf
+    from .scene import CHUNK_FORMAT, content_key
+    layout = Layout(scene)
+    points = chunk.points
+    if len(records) != len(points):
+        raise ValueError(f"{len(records)} records for {len(points)} points")
+    data = _stack(layout, records)
+    path = Path(path)
+    tmp = _tmp_name(path)
+    try:
+        with h5netcdf.File(tmp, "w") as f:
+            f.attrs.update(provenance(scene, "stickslip sweep"))
+            f.attrs.update(format=CHUNK_FORMAT, chunk_index=np.int64(chunk.k), n_chunks=np.int64(chunk.n),
+                           chunk_key=content_key(scene, chunk), unit_start=np.int64(chunk.unit_start),
+                           unit_stop=np.int64(chunk.unit_stop))
+            for k, v in (meta or {}).items():
+                f.attrs[k] = v
+            names = scene.system.param_names
+            f.dimensions = {"point": len(points), "param": len(names)}
+            _extra_coords(f, layout, _used_extra(layout))
+            v = _create(f, "param", ("param",), "str", data=np.array(names, dtype=object))
+            v.attrs.update(long_name="system parameter", units="1")
+            v = _create(f, "params", ("point", "param"), "f8",
+                        data=np.array([scene.system.param_vector(p.params) for p in points]).reshape(len(points),
+                                                                                                    len(names)))
+            v.attrs.update(long_name="full parameter vector of the point", units="1")
+            v = _create(f, "branch", ("point",), "str", data=np.array([p.branch for p in points], dtype=object))
+            v.attrs.update(long_name="continuation branch (up, down; empty in mode fixed)", units="1")
+            for var in layout.variables:
+                dims = ("point",) + var.extra
+                big = var.name in ("poincare", "poincare_t")
+                chunks = _chunk_shape((len(points),) + layout.shape_of(var), layout.shape_of(var)) if big else None
+                v = _create(f, var.name, dims, var.dtype, data=data[var.name], chunks=chunks, compress=big)
+                v.attrs.update(_var_attrs(var))
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    return path
+
+
+def read_chunk_attrs(path):
+    import h5netcdf
+    try:
+        with h5netcdf.File(path, "r") as f:
+            return dict(f.attrs)
+    except (OSError, ValueError) as exc:
+        raise InputError("CHUNK", f"cannot read {str(path)!r} as a chunk file: {exc}", "chunk files of stickslip sweep") \
+            from None
+
+
+_MUST_MATCH = ("system", "mode", "settings", "needs", "state_names")
+
+
+def _check_compatible(path, attrs, scene):
+    from .scene import CHUNK_FORMAT
+    if attrs.get("format") != CHUNK_FORMAT:
+        raise InputError("CHUNK", f"{str(path)!r} is not a chunk file of this version (format "
+                         f"{attrs.get('format')!r})", CHUNK_FORMAT)
+    ref = provenance(scene, "")
+    for key in _MUST_MATCH:
+        if str(attrs.get(key)) != str(ref[key]):
+            raise InputError("CHUNK", f"{str(path)!r} was computed with {key}={attrs.get(key)!s}, the scene "
+                             f"{scene.name!r} has {key}={ref[key]!s}", "chunks of the same scene")
+    if not np.array_equal(np.asarray(attrs.get("x0"), float), scene.x0):
+        raise InputError("CHUNK", f"{str(path)!r} starts from x0={list(attrs.get('x0'))}, the scene from "
+                         f"{list(scene.x0)}", "chunks of the same scene")
+
+
+def _grid_index(path, scene, params, branch):
+    """Grid index (k, ndim) of each chunk point by exact parameter values."""
+    names = list(scene.system.param_names)
+    k = params.shape[0]
+    fixed_cols = [names.index(p) for p in scene.fixed]
+    fixed_vals = np.array([scene.fixed[p] for p in scene.fixed])
+    if k and fixed_cols and not np.all(params[:, fixed_cols] == fixed_vals):
+        bad = int(np.nonzero(np.any(params[:, fixed_cols] != fixed_vals, axis=1))[0][0])
+        diff = {p: params[bad, names.index(p)] for p in scene.fixed if params[bad, names.index(p)] != scene.fixed[p]}
+        raise InputError("CHUNK", f"{str(path)!r}: point {bad} has {diff}, not the fixed parameters of scene "
+                         f"{scene.name!r}", "chunks of the same scene")
+    cols = []
+    if scene.mode == "follow":
+        lookup = {d: i for i, d in enumerate(scene.directions)}
+        try:
+            cols.append(np.array([lookup[b] for b in branch], dtype=np.int64))
+        except KeyError as exc:
+            raise InputError("CHUNK", f"{str(path)!r} holds branch {exc.args[0]!r}, the scene has "
+                             f"{', '.join(scene.directions)}", "chunks of the same scene") from None
+    for a in scene.axes:
+        lookup = {float(v): i for i, v in enumerate(a.values)}
+        col = params[:, names.index(a.name)]
+        idx = np.array([lookup.get(float(v), -1) for v in col], dtype=np.int64)
+        if np.any(idx < 0):
+            v = col[np.nonzero(idx < 0)[0][0]]
+            raise InputError("CHUNK", f"{str(path)!r} holds a point with {a.name}={float(v)!r}, not on the grid of scene "
+                             f"{scene.name!r}", "chunks of the same scene")
+        cols.append(idx)
+    return np.stack(cols, axis=1) if cols else np.zeros((k, 0), dtype=np.int64)
+
+
+def _boxes(idx):
+    """Cover the distinct multi-indices ``idx`` (k, d) exactly by few boxes (lo, hi): split along
+    the first axis the set spans until each part fills its bounding box, then join neighbours
+    along the split axis that have the same extent in every other axis."""
+    lo, hi = idx.min(axis=0), idx.max(axis=0) + 1
+    if int(np.prod(hi - lo)) == len(idx):
+        return [(lo, hi)]
+    a = int(np.nonzero(hi - lo > 1)[0][0])
+    out = []
+    for v in np.unique(idx[:, a]):
+        out += _boxes(idx[idx[:, a] == v])
+    joined = []
+    for blo, bhi in out:
+        if joined:
+            plo, phi = joined[-1]
+            same = np.delete(plo, a) == np.delete(blo, a)
+            if np.all(same) and np.all(np.delete(phi, a) == np.delete(bhi, a)) and phi[a] == blo[a]:
+                phi = phi.copy()
+                phi[a] = bhi[a]
+                joined[-1] = (plo, phi)
+                continue
+        joined.append((blo, bhi))
+    return joined
+
+
+def merge_chunks(paths, out, scene=None, log=None):
+    """Merge chunk files into the atlas ``out``.
+
+    Streams: one chunk is in memory at a time, written into the atlas's variables by boxes. The
+    target grid is ``scene`` (default: the scene stored in the first chunk); points are placed by
+    their exact parameter values, so chunks computed for another scene that shares points fit.
+    Raises ``InputError`` (and leaves no file) if the chunks do not tile the grid exactly once,
+    hold foreign points, or were computed with other settings."""
+    import h5netcdf
+    from .scene import Scene
+    paths = [Path(p) for p in paths]
+    if not paths:
+        raise InputError("CHUNK", "no chunk files given", "one or more chunk files")
+    attrs0 = read_chunk_attrs(paths[0])
+    if scene is None:
+        if "scene" not in attrs0:
+            raise InputError("CHUNK", f"{str(paths[0])!r} holds no scene", "chunk files of stickslip sweep")
+        scene = Scene.from_text(attrs0["scene"])
+    layout = Layout(scene)
+    grid_shape = scene.shape
+    owner = np.full(grid_shape, -1, dtype=np.int32)     # chunk number of each grid point
+    out = Path(out)
+    tmp = _tmp_name(out)
+    mpi_sizes, keys = [], []
+    try:
+        with h5netcdf.File(tmp, "w") as f:
+            f.attrs.update(provenance(scene, "stickslip merge " + " ".join(p.name for p in paths)))
+            f.dimensions = dict(zip(scene.dims, grid_shape))
+            if scene.mode == "follow":
+                v = _create(f, "branch", ("branch",), "str", data=np.array(scene.directions, dtype=object))
+                v.attrs.update(long_name="continuation direction", units="1")
+            for a in scene.axes:
+                v = _create(f, a.name, (a.name,), "f8", data=np.asarray(a.values))
+                v.attrs.update(long_name=f"swept parameter {a.name}", units="1")
+            _extra_coords(f, layout, _used_extra(layout))
+            targets = {}
+            for var in layout.variables:
+                big = var.name in ("poincare", "poincare_t")
+                chunks = _chunk_shape(grid_shape + layout.shape_of(var), layout.shape_of(var)) if big else None
+                v = _create(f, var.name, scene.dims + var.extra, var.dtype, chunks=chunks, compress=big)
+                v.attrs.update(_var_attrs(var))
+                targets[var.name] = v
+
+            for ci, path in enumerate(paths):
+                attrs = read_chunk_attrs(path)
+                _check_compatible(path, attrs, scene)
+                mpi_sizes.append(int(attrs.get("mpi_size", 0)))
+                keys.append(str(attrs.get("chunk_key", "")))
+                with h5netcdf.File(path, "r") as cf:
+                    params = np.asarray(cf.variables["params"][...], float)
+                    branch = _decode(cf.variables["branch"][...])
+                    idx = _grid_index(path, scene, params, branch)
+                    if len(idx) == 0:
+                        continue
+                    flat = np.ravel_multi_index(tuple(idx.T), grid_shape)
+                    if len(np.unique(flat)) != len(flat):
+                        raise InputError("CHUNK", f"{str(path)!r} holds a grid point twice", "chunks without repeats")
+                    seen = owner.ravel()[flat] >= 0
+                    if np.any(seen):
+                        j = int(np.nonzero(seen)[0][0])
+                        where = _point_text(scene, idx[j])
+                        first = paths[owner.ravel()[flat[j]]]
+                        raise InputError("CHUNK", f"chunks overlap: {where} is in {str(first)!r} "
+                                         f"and {str(path)!r}", "chunks that tile the grid exactly once")
+                    owner.ravel()[flat] = ci
+                    boxes = []
+                    for lo, hi in _boxes(idx):
+                        shape = tuple(int(x) for x in hi - lo)
+                        rows = np.nonzero(np.all((idx >= lo) & (idx < hi), axis=1))[0]
+                        local = tuple((idx[rows] - lo).T)
+                        # the usual case (mode fixed): the box's points are consecutive in the chunk and in
+                        # C order, so the box is a reshaped slice of the chunk's arrays, no copy
+                        in_order = (rows[-1] - rows[0] + 1 == len(rows) and
+                                    np.array_equal(np.ravel_multi_index(local, shape), np.arange(len(rows))))
+                        boxes.append((tuple(slice(int(a), int(b)) for a, b in zip(lo, hi)), shape,
+                                      slice(int(rows[0]), int(rows[-1]) + 1) if in_order else rows, local, in_order))
+                    for var in layout.variables:
+                        values = cf.variables[var.name][...]
+                        if var.dtype == "str":
+                            values = _decode(values)
+                        for where, shape, rows, local, in_order in boxes:
+                            if in_order:
+                                block = values[rows].reshape(shape + layout.shape_of(var))
+                            else:
+                                block = np.empty(shape + layout.shape_of(var), dtype=values.dtype)
+                                block[local] = values[rows]
+                            targets[var.name][where] = block
+                        del values
+                if log:
+                    log(f"merged {path} ({len(idx)} points, {len(boxes)} boxes)")
+            missing = np.argwhere(owner < 0)
+            if len(missing):
+                show = "; ".join(_point_text(scene, i) for i in missing[:5])
+                raise InputError("CHUNK", f"the chunks leave {len(missing)} of {owner.size} grid points uncovered "
+                                 f"(e.g. {show})", "chunks that tile the grid exactly once")
+            f.attrs.update(n_chunks=np.int64(len(paths)), chunk_keys=" ".join(keys),
+                           mpi_size=np.array(mpi_sizes, dtype=np.int64))
+        os.replace(tmp, out)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    return out
+
+
+def _point_text(scene, index):
+    parts = []
+    for d, i in zip(scene.dims, index):
+        parts.append(f"{d}={scene.coords[d][int(i)]}" if d == "branch" else f"{d}={scene.coords[d][int(i)]:.6g}")
+    return ", ".join(parts) or "the single point"
+
+
+# --------------------------------------------------------------------------- query side
+
+def open_atlas(path, decode=True):
+    """The atlas as an ``xarray.Dataset`` (engine h5netcdf, lazily loaded).
+
+    With ``decode`` the flags become strings: ``regime`` (e.g. "chaotic") and ``status``
+    (e.g. "ok"); the integer codes stay as ``regime_code`` and ``status_code`` with their CF
+    flag attributes. ``transversally_unstable`` is boolean."""
+    import xarray as xr
+    ds = xr.open_dataset(path, engine="h5netcdf")
+    if decode:
+        for name, labels in (("regime", REGIMES), ("status", STATUS)):
+            if name in ds:
+                codes = ds[name]
+                table = np.array(labels)
+                decoded = xr.DataArray(table[codes.values.astype(np.int64)], dims=codes.dims,
+                                       attrs={"long_name": codes.attrs.get("long_name", name), "units": "1",
+                                              "comment": f"decoded from {name}_code"})
+                ds = ds.rename({name: f"{name}_code"})
+                ds[name] = decoded
+    return ds
+
+
+def poincare_points(ds, method="nearest", **coords):
+    """The stored Poincare points of one grid point, selected by coordinates (``method`` as in
+    ``Dataset.sel``; ``branch`` must be given for a follow-both atlas): a DataArray
+    (crossing, state) without the NaN padding, with ``poincare_t`` as a coordinate."""
+    if "poincare" not in ds:
+        raise InputError("poincare", "this atlas stores no Poincare points", "a scene whose needs list poincare")
+    exact = {k: v for k, v in coords.items() if k == "branch"}
+    near = {k: v for k, v in coords.items() if k != "branch"}
+    sel = ds[["poincare", "poincare_t"]]
+    if exact:
+        sel = sel.sel(exact)
+    if near:
+        sel = sel.sel(near, method=method)
+    extra = [d for d in sel.poincare.dims if d not in ("crossing", "state")]
+    if extra:
+        raise InputError(extra[0], "not selected: give it to pick one grid point", ", ".join(map(str, extra)))
+    p = sel.poincare.assign_coords(t=("crossing", sel.poincare_t.values))
+    return p.dropna("crossing", how="all")
+
+
+def summary(ds):
+    """Summary of an atlas (from ``open_atlas``): grid, counts per regime (per branch), failed
+    points with their reasons, the cost distribution. A dict of plain Python values."""
+    grid_dims = [d for d in ds.regime.dims]
+    out = {"title": ds.attrs.get("title", ""), "source": ds.attrs.get("source", ""),
+           "system": ds.attrs.get("system", ""), "mode": ds.attrs.get("mode", ""),
+           "date_created": ds.attrs.get("date_created", ""), "n_points": int(ds.regime.size), "grid": {}}
+    for d in grid_dims:
+        c = ds[d].values
+        if d == "branch":
+            out["grid"][d] = {"size": int(c.size), "values": [str(x) for x in c]}
+        else:
+            out["grid"][d] = {"size": int(c.size), "min": float(c.min()), "max": float(c.max())}
+    regimes = ds.regime.values
+    if "branch" in grid_dims:
+        out["regimes"] = {str(b): _counts(ds.regime.sel(branch=b).values) for b in ds.branch.values}
+    else:
+        out["regimes"] = {"all": _counts(regimes)}
+    out["status"] = _counts(ds.status.values)
+    bad = np.argwhere(ds.status.values != "ok")
+    failed = []
+    for i in bad:
+        where = {d: (str(ds[d].values[j]) if d == "branch" else float(ds[d].values[j])) for d, j in zip(grid_dims, i)}
+        failed.append({"point": where, "status": str(ds.status.values[tuple(i)]),
+                       "message": str(ds.message.values[tuple(i)])})
+    out["failed"] = failed
+    w = np.asarray(ds.wall_s.values, float).ravel()
+    s = np.asarray(ds.n_steps.values, float).ravel()
+    cost = {}
+    for name, a in (("wall_s", w), ("n_steps", s)):
+        a = a[np.isfinite(a)]
+        if a.size:
+            top = np.sort(a)[::-1]
+            k1 = max(1, int(np.ceil(0.01 * a.size)))
+            cost[name] = {"total": float(a.sum()), "min": float(a.min()), "median": float(np.median(a)),
+                          "p90": float(np.percentile(a, 90)), "p99": float(np.percentile(a, 99)),
+                          "max": float(a.max()),
+                          "top1pct_share": float(top[:k1].sum() / a.sum()) if a.sum() > 0 else 0.0}
+    if w.size and np.any(np.isfinite(w)):
+        j = np.unravel_index(int(np.nanargmax(ds.wall_s.values)), ds.wall_s.shape)
+        cost["costliest_point"] = {d: (str(ds[d].values[k]) if d == "branch" else float(ds[d].values[k]))
+                                   for d, k in zip(grid_dims, j)}
+    out["cost"] = cost
+    return out
+
+
+def _counts(a):
+    names, counts = np.unique(np.asarray(a).astype(str).ravel(), return_counts=True)
+    return {str(n): int(c) for n, c in zip(names, counts)}
+
+
+def format_summary(s, max_failed=20):
+    """Plain-text rendering of ``summary``."""
+    lines = [f"{s['title']}  ({s['source']}, system {s['system']}, mode {s['mode']}, made {s['date_created']})"]
+    grid = "  x  ".join(f"{d} {g['size']}" for d, g in s["grid"].items())
+    lines.append(f"grid: {grid} = {s['n_points']} points")
+    for d, g in s["grid"].items():
+        if "min" in g:
+            lines.append(f"  {d}: {g['size']} values in [{g['min']:.6g}, {g['max']:.6g}]")
+        else:
+            lines.append(f"  {d}: {', '.join(g['values'])}")
+    cols = list(s["regimes"])
+    names = sorted({n for c in s["regimes"].values() for n in c}, key=lambda n: REGIMES.index(n)
+                   if n in REGIMES else 99)
+    lines.append(f"{'regimes':<18}" + "".join(f"{c:>10}" for c in cols))
+    for n in names:
+        lines.append(f"  {n:<16}" + "".join(f"{s['regimes'][c].get(n, 0):>10}" for c in cols))
+    lines.append("status: " + ", ".join(f"{k} {v}" for k, v in sorted(s["status"].items(), key=lambda kv:
+                                                                         STATUS.index(kv[0]) if kv[0] in STATUS else 99)))
+    if s["failed"]:
+        lines.append(f"failed points ({len(s['failed'])}):")
+        for f in s["failed"][:max_failed]:   # max_failed None: all
+            where = ", ".join(f"{k}={v:.6g}" if isinstance(v, float) else f"{k}={v}" for k, v in f["point"].items())
+            lines.append(f"  {where}: {f['status']}: {f['message']}")
+        if max_failed is not None and len(s["failed"]) > max_failed:
+            lines.append(f"  ... and {len(s['failed']) - max_failed} more (--all lists them)")
+    for name, c in s["cost"].items():
+        if name == "costliest_point":
+            where = ", ".join(f"{k}={v:.6g}" if isinstance(v, float) else f"{k}={v}" for k, v in c.items())
+            lines.append(f"  costliest point: {where}")
+            continue
+        fmt = "{:.3g}".format
+        lines.append(f"cost {name}: total {fmt(c['total'])}, min {fmt(c['min'])}, median {fmt(c['median'])}, "
+                     f"p90 {fmt(c['p90'])}, p99 {fmt(c['p99'])}, max {fmt(c['max'])}; "
+                     f"top 1% of points: {100 * c['top1pct_share']:.0f}% of the total")
+    return "\n".join(lines)
+
+
+def differences(path_a, path_b, ignore_variables=TIMING_VARIABLES, ignore_attrs=VOLATILE_ATTRS):
+    """Differences between two atlases (or two chunk files), bitwise: every variable's bytes,
+    dimensions and attributes, and the global attributes, except timing variables and the
+    attributes that record how and when the file was made. Returns a list of strings (empty:
+    identical)."""
+    import h5netcdf
+    out = []
+    with h5netcdf.File(path_a, "r") as a, h5netcdf.File(path_b, "r") as b:
+        da = {k: d.size for k, d in a.dimensions.items()}
+        db = {k: d.size for k, d in b.dimensions.items()}
+        if da != db:
+            out.append(f"dimensions {da} != {db}")
+        for key in sorted(set(a.attrs) | set(b.attrs)):
+            if key in ignore_attrs:
+                continue
+            if key not in a.attrs or key not in b.attrs:
+                out.append(f"attribute {key} only in one file")
+            elif not _same(a.attrs[key], b.attrs[key]):
+                out.append(f"attribute {key}: {a.attrs[key]!r} != {b.attrs[key]!r}")
+        for name in sorted(set(a.variables) | set(b.variables)):
+            if name in ignore_variables:
+                continue
+            if name not in a.variables or name not in b.variables:
+                out.append(f"variable {name} only in one file")
+                continue
+            va, vb = a.variables[name], b.variables[name]
+            if va.dimensions != vb.dimensions or va.dtype != vb.dtype:
+                out.append(f"variable {name}: dims/dtype {va.dimensions} {va.dtype} != {vb.dimensions} {vb.dtype}")
+                continue
+            x, y = va[...], vb[...]
+            if x.dtype == object:
+                if not np.array_equal(_decode(x), _decode(y)):
+                    out.append(f"variable {name}: values differ")
+            elif np.ascontiguousarray(x).tobytes() != np.ascontiguousarray(y).tobytes():
+                out.append(f"variable {name}: values differ (bitwise)")
+            for key in sorted(set(va.attrs) | set(vb.attrs)):
+                if not (key in va.attrs and key in vb.attrs and _same(va.attrs[key], vb.attrs[key])):
+                    out.append(f"variable {name}: attribute {key} differs")
+    return out
+
+
+def _same(x, y):
+    if isinstance(x, np.ndarray) or isinstance(y, np.ndarray):
+        return np.array_equal(np.asarray(x), np.asarray(y))
+    return x == y

@@ -1,0 +1,94 @@
+"""``stickslip render``: figures from an atlas (bifurcation diagram, chaos, regime and period maps)."""
+import sys
+
+from ..errors import InputError
+
+FIGURES = ("bifurcation", "chaos_map", "regime_map", "period_map")
+
+
+def add_parser(sub):
+    p = sub.add_parser(
+        "render", help="figures from an atlas: bifurcation diagram, chaos map, regime map, period map",
+        description="Render figures from an atlas file (as written by 'stickslip merge'). Each figure is "
+                    "written as DIR/PREFIXNAME.png and .pdf. A bifurcation diagram needs an atlas of one swept "
+                    "parameter; the maps take one or two. Without --figures, every figure that applies to the "
+                    "atlas is written.")
+    p.add_argument("atlas", metavar="ATLAS", help="atlas file (netCDF4/HDF5)")
+    p.add_argument("--out", required=True, metavar="DIR", help="output directory (created if missing)")
+    p.add_argument("--figures", metavar="LIST",
+                   help="comma-separated subset of " + ",".join(FIGURES) + " (default: all that apply)")
+    p.add_argument("--overlay", metavar="OTHER_ATLAS",
+                   help="a second atlas over the same parameter drawn on the bifurcation diagram in another "
+                        "colour (e.g. follow runs over a fixed-initial-condition run)")
+    p.add_argument("--coordinate", default="y2",
+                   help="state plotted on the bifurcation diagram (default y2, the paper's choice)")
+    p.add_argument("--formats", default="png,pdf", help="comma-separated file formats (default png,pdf)")
+    p.add_argument("--dpi", type=float, default=150.0, help="PNG resolution (default 150)")
+    p.add_argument("--prefix", default="", help="prefix of the file names (default none)")
+    return p
+
+
+def _figures(text):
+    if not text:
+        return None
+    names = [s.strip() for s in text.split(",") if s.strip()]
+    for name in names:
+        if name not in FIGURES:
+            raise InputError("--figures", f"unknown figure {name!r}", ", ".join(FIGURES))
+    return names
+
+
+def run(args):
+    from pathlib import Path
+
+    import xarray as xr
+
+    from .. import render
+
+    wanted = _figures(args.figures)
+    formats = tuple(s.strip().lower() for s in args.formats.split(",") if s.strip())
+    for fmt in formats:
+        if fmt not in ("png", "pdf", "svg"):
+            raise InputError("--formats", f"unknown format {fmt!r}", "png, pdf, svg")
+    if not (args.dpi > 0):
+        raise InputError("--dpi", f"must be > 0, got {args.dpi}", "> 0")
+    path = Path(args.atlas)
+    if not path.is_file():
+        raise InputError("ATLAS", f"no such file: {path}", "an atlas file")
+    ds = xr.open_dataset(path)
+    overlay = None
+    if args.overlay:
+        if not Path(args.overlay).is_file():
+            raise InputError("--overlay", f"no such file: {args.overlay}", "an atlas file")
+        overlay = xr.open_dataset(args.overlay)
+    n_swept = len(render.swept_dims(ds))
+    names = wanted or [f for f in FIGURES if _applies(f, ds, n_swept)]
+    out = Path(args.out)
+    written = []
+    for name in names:
+        stem = out / f"{args.prefix}{name}"
+        if name == "bifurcation":
+            written += render.bifurcation_diagram(ds, stem, coordinate=args.coordinate, overlay=overlay,
+                                                  formats=formats, dpi=args.dpi)
+        else:
+            written += render.ATLAS_FIGURES[name](ds, stem, formats=formats, dpi=args.dpi)
+    for p in written:
+        print(f"wrote {p}", file=sys.stderr)
+    if not names:
+        print("stickslip render: no figure applies to this atlas", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _applies(name, ds, n_swept):
+    if name == "bifurcation":
+        return n_swept == 1 and "poincare" in ds
+    if name == "chaos_map":
+        if n_swept not in (1, 2) or not ("lambda_max" in ds or "spectrum" in ds):
+            return False
+        import numpy as np
+        lam = ds["lambda_max"] if "lambda_max" in ds else ds["spectrum"]
+        return bool(np.isfinite(lam.values).any())
+    if name == "regime_map":
+        return n_swept in (1, 2) and "regime" in ds
+    return n_swept in (1, 2) and "period" in ds
