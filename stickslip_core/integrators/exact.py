@@ -449,9 +449,11 @@ def _advance(A, b, e, P, q, p, cfg, icfg, z, t0, t1, accumulate, acc, poinc, sta
             status = L.MAX_STEPS_REACHED
             break
         # With every contact stuck the field is linear (y' = v0, v' = 0): DP5 and its dense
-        # output are exact, the release root and the sections are found exactly on any step
-        # (the holding forces are monotone cubics of t there), so h_max, which exists to
-        # resolve sections and stick times, is not applied in that mode.
+        # output are exact, the holding forces are cubics of t (monotone for beta1, beta2 >= 0;
+        # otherwise the turning test of _stick_event applies as in every mode) and the
+        # sections are crossings of linear functions, all found exactly on a step of any
+        # length; h_max, which exists to resolve sections and stick times, is not applied in
+        # that mode. Stick times are exact in every mode.
         all_stuck = _n_stuck(mode) == sx.N_CONTACTS
         if not all_stuck:
             h = min(h, hmax)

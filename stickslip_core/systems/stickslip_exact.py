@@ -31,8 +31,8 @@ so a parameter set runs unchanged on both models.
 """
 import numba as nb
 
-from .stickslip import (ALPHA0, ALPHA1, ALPHA2, BETA, BETA1, BETA2, DEFAULT_X0, DEFAULTS, EPS,  # noqa: F401
-                        GAMMA, PARAM_NAMES, STATE_NAMES, V0, XI1, XI2)
+from .stickslip import (ALPHA0, ALPHA1, ALPHA2, BETA, BETA1, BETA2, DEFAULT_SECTION, DEFAULT_X0,  # noqa: F401
+                        DEFAULTS, EPS, GAMMA, PARAM_NAMES, STATE_NAMES, V0, XI1, XI2)
 
 N_CONTACTS = 2
 STICK = 0            # mode code of a stuck contact; slipping contacts carry their branch +1 / -1

@@ -1,0 +1,134 @@
+"""Wall time of the exact (Filippov) model against explicit DP5 on the smoothed law.
+
+For the sticking cases of the paper (Figs. 3, 7, 17, 18, parameters and initial conditions
+from the captions) it integrates ``--time`` time units (default 2000, no transient) with the
+largest Lyapunov exponent on
+
+* ``stickslip_exact`` (method ``exact``: event-driven DP5 per mode, saltation matrices) at
+  each tolerance of ``--rtols`` (default 1e-8 and 1e-6, atol = rtol/100) and once at a
+  tolerance 1000x tighter than the tightest, whose differences (lambda1 and the first 20
+  Poincare points, section y1dot=0:-) are the numerical error the speed was bought at;
+* ``stickslip`` at eps = ``--eps`` (default 1e3) with method ``dp5`` at the same tolerance.
+
+Both models put the tangent vector in the error norm (the default). In slip both need the
+same steps (the velocity-weakening slip law makes the tangent dynamics grow at rates up to
+gamma / xi there); the smoothed law adds the 1e-5..1e-4 steps of every stick, which the exact
+model replaces by a few steps of its stick modes, so the speed-up is about
+1 + (smoothed stick steps) / (slip steps) and is largest where sticks dominate.
+
+The speed-up is wall(dp5) / wall(exact), and the same for this process's CPU time (steadier
+on a shared machine); the issue's floor is 100. lambda1 of the two
+models differs by the model error of eps (the smoothed law releases below the static limit,
+by about 2 sqrt(2 gamma / (pi eps)), and does not truly stick), not by integration error.
+
+Prints a table and writes ``benchmarks/out/exact.csv``. Run from the repository root:
+``nice .venv/bin/python benchmarks/exact.py [--time 2000] [--eps 1e3] [--rtols 1e-8,1e-6]
+[--cases fig03,fig07]``.
+"""
+import argparse
+import csv
+import os
+import platform
+import time
+from pathlib import Path
+
+import numpy as np
+
+from stickslip_core.point import compute_point
+from stickslip_core.settings import Settings
+
+CASES = {
+    "fig03": (dict(gamma=3, beta=1, v0=0.2, alpha0=0, alpha1=0, alpha2=0, beta1=0.1, beta2=0.1, xi1=0.1, xi2=0.1),
+              (0.0, 0.2, 0.0, 0.2)),
+    "fig07": (dict(gamma=3, beta=0.5, v0=0.2, alpha0=0.1, alpha1=0, alpha2=0, beta1=0.1, beta2=0.1, xi1=0.1,
+                   xi2=0.1), (0.0, 0.0, 0.12, 0.0)),
+    "fig17": (dict(gamma=3, beta=0.04, v0=0.2, alpha0=0.1, alpha1=0.03, alpha2=0, beta1=0.31, beta2=0.1, xi1=0.12,
+                   xi2=2), (0.0, 0.7, 0.0, 0.0)),
+    "fig18": (dict(gamma=2.09, beta=0.984, v0=0.043, alpha0=0.01, alpha1=0, alpha2=0.015, beta1=0.31, beta2=0.108,
+                   xi1=0.07, xi2=2.23), (0.0, 5.0, 0.0, -5.0)),
+}
+
+
+def _settings(method, T, rtol):
+    return Settings(method=method, rtol=rtol, atol=rtol * 1e-2, transient=0.0, time=T, exponents=1,
+                    n_history=20, n_batches=10, max_steps=2_000_000_000)
+
+
+def _timed(system, params, x0, settings):
+    """Result, wall seconds and CPU seconds of this process (the machine may be shared)."""
+    t, c = time.perf_counter(), time.process_time()
+    res = compute_point(system, params, x0, settings)
+    return res, time.perf_counter() - t, time.process_time() - c
+
+
+def _poincare_diff(a, b, k=20):
+    k = min(k, len(a.poincare), len(b.poincare))
+    if k == 0:
+        return float("nan")
+    return float(np.max(np.abs(a.poincare[:k, 1:] - b.poincare[:k, 1:])))
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--time", type=float, default=2000.0)
+    ap.add_argument("--eps", type=float, default=1e3)
+    ap.add_argument("--rtols", default="1e-8,1e-6", help="tolerances (both models), comma-separated")
+    ap.add_argument("--cases", default=",".join(CASES))
+    ap.add_argument("--out", default=str(Path(__file__).parent / "out" / "exact.csv"))
+    args = ap.parse_args(argv)
+    names = [c for c in args.cases.split(",") if c]
+    rtols = [float(r) for r in args.rtols.split(",") if r]
+
+    # Compile (or load from the cache) both kernels before timing anything.
+    p0, x0 = CASES["fig03"]
+    compute_point("stickslip_exact", p0, x0, _settings("exact", 1.0, rtols[0]))
+    compute_point("stickslip", dict(p0, eps=args.eps), x0, _settings("dp5", 0.01, rtols[0]))
+
+    rows = []
+    for name in names:
+        params, x0 = CASES[name]
+        ref = _timed("stickslip_exact", params, x0, _settings("exact", args.time, min(rtols) * 1e-3))[0]
+        for rtol in rtols:
+            ex, t_ex, c_ex = _timed("stickslip_exact", params, x0, _settings("exact", args.time, rtol))
+            sm, t_sm, c_sm = _timed("stickslip", dict(params, eps=args.eps), x0, _settings("dp5", args.time, rtol))
+            rows.append(dict(
+                case=name, time=args.time, eps=args.eps, rtol=rtol,
+                exact_wall_s=t_ex, exact_cpu_s=c_ex, exact_steps=ex.n_steps, exact_status=ex.status,
+                exact_lambda1=float(ex.exponents[0]), exact_lambda1_stderr=float(ex.exponents_stderr[0]),
+                exact_lambda1_err=abs(float(ex.exponents[0]) - float(ref.exponents[0])),
+                exact_poincare_err=_poincare_diff(ex, ref),
+                exact_stick1=float(ex.stick_fraction[0]), exact_stick2=float(ex.stick_fraction[1]),
+                dp5_wall_s=t_sm, dp5_cpu_s=c_sm, dp5_steps=sm.n_steps, dp5_status=sm.status,
+                dp5_lambda1=float(sm.exponents[0]), dp5_lambda1_stderr=float(sm.exponents_stderr[0]),
+                model_poincare_diff=_poincare_diff(ex, sm),
+                speedup=t_sm / t_ex, speedup_cpu=c_sm / c_ex,
+            ))
+            r = rows[-1]
+            print(f"{name} rtol={rtol:g}: exact {t_ex:.3f} s ({ex.n_steps} steps), dp5 eps={args.eps:g} "
+                  f"{t_sm:.1f} s ({sm.n_steps} steps): {r['speedup']:.0f}x wall, {r['speedup_cpu']:.0f}x cpu", flush=True)
+
+    print()
+    print(f"T = {args.time:g}, lambda1 only, smoothed law at eps = {args.eps:g}; num.err = |change| of the exact "
+          f"model at rtol = {min(rtols) * 1e-3:g}; model = max |Poincare point difference| exact vs smoothed "
+          f"(first 20; large where the orbits separate); {platform.machine()}, {os.cpu_count()} cpus")
+    print(f"{'case':6} {'rtol':>6} {'exact s':>8} {'steps':>7} {'lambda1':>8} {'+-':>6} {'num.err':>8} "
+          f"{'poinc.err':>9} {'dp5 s':>7} {'steps':>8} {'lambda1':>8} {'+-':>6} {'model':>7} {'x wall':>6} "
+          f"{'x cpu':>6}")
+    for r in rows:
+        print(f"{r['case']:6} {r['rtol']:6.0e} {r['exact_wall_s']:8.3f} {r['exact_steps']:7d} "
+              f"{r['exact_lambda1']:8.4f} {r['exact_lambda1_stderr']:6.4f} {r['exact_lambda1_err']:8.1e} "
+              f"{r['exact_poincare_err']:9.1e} {r['dp5_wall_s']:7.2f} {r['dp5_steps']:8d} {r['dp5_lambda1']:8.4f} "
+              f"{r['dp5_lambda1_stderr']:6.4f} {r['model_poincare_diff']:7.1e} {r['speedup']:6.0f} "
+              f"{r['speedup_cpu']:6.0f}")
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with open(out, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    print(f"\nwritten {out}")
+    return rows
+
+
+if __name__ == "__main__":
+    main()
