@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import InputError
-from . import harmonic, hyperrossler, kernels, lorenz, stickslip
+from . import harmonic, hyperrossler, kernels, lorenz, stickslip, stickslip_exact
 
 
 @dataclass(frozen=True)
@@ -94,6 +94,9 @@ _STICKSLIP_RULES = dict(positive=("xi1", "xi2", "eps"), nonnegative=("gamma", "b
 REGISTRY = {
     "stickslip": System("stickslip", kernels.STICKSLIP, stickslip,
                         "two-mass belt oscillator, arctan-smoothed friction (paper Eq. 7)", **_STICKSLIP_RULES),
+    "stickslip_exact": System("stickslip_exact", kernels.STICKSLIP_EXACT, stickslip_exact,
+                              "two-mass belt oscillator, dry friction with true sticking (Filippov, eps -> inf)",
+                              positive=("xi1", "xi2"), nonnegative=("gamma", "beta"), exact=True),
     "lorenz": System("lorenz", kernels.LORENZ, lorenz, "Lorenz 1963 (paper Eq. 9)"),
     "hyperrossler": System("hyperrossler", kernels.HYPERROSSLER, hyperrossler, "Rossler 1979 hyperchaos",
                            positive=()),

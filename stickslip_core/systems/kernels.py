@@ -10,6 +10,7 @@ import numba as nb
 from . import harmonic, hyperrossler, lorenz, stickslip
 
 STICKSLIP, LORENZ, HYPERROSSLER = 0, 1, 2
+STICKSLIP_EXACT = 3  # event-driven: its own kernel (integrators.exact), no branch below
 HARMONIC = 4  # 3 is the exact stick-slip model, which has its own kernel
 
 
