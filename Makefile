@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: run test test-extensive bench venv clean
+.PHONY: run run-point test test-extensive venv clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
@@ -15,9 +15,10 @@ $(STAMP): pyproject.toml
 
 venv: $(STAMP)
 
-run: $(STAMP)
-	$(BIN)/stickslip run-default 2>/dev/null || $(MAKE) --no-print-directory run-point
+# The main job: the default workflow config (Figs. 28 and 12 bifurcation diagrams, a chaos map).
+run: workflow-run
 
+# One point: the paper's Fig. 9 parameters, exponents and figures.
 run-point: $(STAMP)
 	mkdir -p results/fig09
 	$(BIN)/stickslip point --exponents 4 --json --history --plot results/fig09 > results/fig09/point.json
@@ -28,6 +29,8 @@ test: $(STAMP)
 
 test-extensive: $(STAMP)
 	STICKSLIP_EXTENSIVE=1 $(BIN)/python -m pytest -q
+
+include workflow/make.mk
 
 clean:
 	rm -rf $(VENV) results logs .snakemake

@@ -37,12 +37,17 @@ def batch_stderr(logs, times, n_batches):
     return float(np.std(rates, ddof=1) / np.sqrt(len(rates)))
 
 
-def kaplan_yorke(exponents, complete=True):
+def kaplan_yorke(exponents, complete=True, zero_band=None):
     """Kaplan-Yorke (Lyapunov) dimension D = j + S_j / |lambda_{j+1}|, where S_j is the largest
     non-negative partial sum (Kaplan & Yorke 1979; the paper's Eq. (10)). With fewer exponents
     than the dimension (``complete=False``) it is nan unless the partial sums turn negative
-    within the exponents given."""
-    lam = np.sort(np.asarray(exponents, float))[::-1]
+    within the exponents given. ``zero_band`` (per exponent): estimates within it are taken as
+    exactly zero, so that a cycle's zero exponent estimated as -1e-5 gives D = 1, not 0."""
+    lam = np.asarray(exponents, float).copy()
+    if zero_band is not None:
+        band = np.nan_to_num(np.asarray(zero_band, float), nan=0.0, posinf=0.0)
+        lam[np.abs(lam) <= band] = 0.0
+    lam = np.sort(lam)[::-1]
     if lam.size == 0 or not np.isfinite(lam[0]):
         return float("nan")
     if lam[0] < 0:
@@ -67,7 +72,9 @@ def exponents_from_run(run):
     order = np.argsort(-np.nan_to_num(values, nan=-np.inf, neginf=-np.inf), kind="stable")
     values, se, hist = values[order], se[order], hist[:, order]
     div = run.trace_integral / T if (m > 0 and T > 0) else float("nan")
-    return Exponents(values, se, cum_t, hist, kaplan_yorke(values, complete=(m == n)), div)
+    from .regimes import zero_tolerance
+    band = [zero_tolerance(v) for v in se]
+    return Exponents(values, se, cum_t, hist, kaplan_yorke(values, complete=(m == n), zero_band=band), div)
 
 
 def lyapunov_spectrum(system, params=None, x0=None, settings=None, m=None):

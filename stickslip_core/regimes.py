@@ -51,7 +51,9 @@ def find_period(points, settings, tol=None):
     return 0
 
 
-def _zero_tol(se):
+def zero_tolerance(se):
+    """Half-width of the band around 0 within which an exponent with standard error se counts as
+    zero: 4 standard errors, at least ZERO_ABS."""
     return max(4.0 * se, ZERO_ABS) if np.isfinite(se) else ZERO_ABS
 
 
@@ -70,26 +72,26 @@ def classify(run, exponents=None, at_rest=False):
     lam = exponents.values if exponents is not None else np.zeros(0)
     se = exponents.stderr if exponents is not None else np.zeros(0)
     m = lam.size
-    if m and lam[0] < -_zero_tol(se[0]):
+    if m and lam[0] < -zero_tolerance(se[0]):
         # An attractor of a flow other than a fixed point has a zero exponent; section points
         # converging along a spiral must not be read as a period-1 cycle.
         return Regime("equilibrium", 0, False, "all exponents negative: converging to a fixed point")
     period = find_period(run.poincare[:, 1:], run.settings)
     if period:
-        unstable = bool(m and lam[0] > _zero_tol(se[0]))
+        unstable = bool(m and lam[0] > zero_tolerance(se[0]))
         note = (f"period-{period} cycle, transversally unstable (lambda1={lam[0]:.3g} > 0): a saddle cycle, "
                 "e.g. on the invariant subspace y1 = y2; a small perturbation leaves it") if unstable else ""
         return Regime("periodic", period, unstable, note)
     if m == 0:
         return Regime("aperiodic", 0, False, "not periodic within max_period; no exponents computed")
-    t1 = _zero_tol(se[0])
+    t1 = zero_tolerance(se[0])
     if lam[0] > t1:
-        if m >= 2 and lam[1] > _zero_tol(se[1]):
+        if m >= 2 and lam[1] > zero_tolerance(se[1]):
             return Regime("hyperchaotic", 0, False, "")
         note = "" if m >= 2 else "one exponent computed: hyperchaos not tested"
         return Regime("chaotic", 0, False, note)
     if abs(lam[0]) <= t1:
-        if m >= 2 and abs(lam[1]) <= _zero_tol(se[1]):
+        if m >= 2 and abs(lam[1]) <= zero_tolerance(se[1]):
             return Regime("quasi_periodic", 0, False, "two zero exponents (torus)")
         if m == 1:
             return Regime("quasi_periodic", 0, False, "lambda1 = 0 and no period found: torus inferred")

@@ -28,7 +28,8 @@ def test_lorenz_sum_equals_divergence(lorenz_spectrum):
 
 def test_lorenz_kaplan_yorke(lorenz_spectrum):
     lam = lorenz_spectrum.values
-    assert lorenz_spectrum.kaplan_yorke == pytest.approx(2 + (lam[0] + lam[1]) / abs(lam[2]))
+    assert abs(lam[1]) < 5e-3          # within the zero band: counted as exactly 0
+    assert lorenz_spectrum.kaplan_yorke == pytest.approx(2 + lam[0] / abs(lam[2]))
     assert lorenz_spectrum.kaplan_yorke == pytest.approx(2.06, abs=0.01)   # the paper: d_L = 2.06
 
 
@@ -86,3 +87,9 @@ def test_batch_stderr_of_iid_rates():
     logs = rng.normal(0.5 * 2.0, 1.0, 1000)      # rate 0.5, per-segment sd 1 -> rate sd 0.5
     se = batch_stderr(logs, times, 10)
     assert se == pytest.approx(0.5 / np.sqrt(1000), rel=0.5)
+
+
+def test_kaplan_yorke_counts_a_zero_within_its_band():
+    """A cycle's zero exponent estimated slightly negative still gives D = 1."""
+    assert kaplan_yorke([-1e-5, -0.09, -2.0]) == 0.0
+    assert kaplan_yorke([-1e-5, -0.09, -2.0], zero_band=[5e-3, 5e-3, 5e-3]) == pytest.approx(1.0)
