@@ -41,12 +41,16 @@ def kaplan_yorke(exponents, complete=True, zero_band=None):
     """Kaplan-Yorke (Lyapunov) dimension D = j + S_j / |lambda_{j+1}|, where S_j is the largest
     non-negative partial sum (Kaplan & Yorke 1979; the paper's Eq. (10)). With fewer exponents
     than the dimension (``complete=False``) it is nan unless the partial sums turn negative
-    within the exponents given. ``zero_band`` (per exponent): estimates within it are taken as
-    exactly zero, so that a cycle's zero exponent estimated as -1e-5 gives D = 1, not 0."""
+    within the exponents given. ``zero_band`` (per exponent): a bounded orbit of a flow other than
+    an equilibrium has exactly one zero exponent (the flow direction), so the estimate nearest zero,
+    if it lies within its band, is taken as exactly 0 -- a cycle whose zero exponent comes out as
+    -1e-5 then has D = 1, not 0. Other small exponents are left as estimated."""
     lam = np.asarray(exponents, float).copy()
-    if zero_band is not None:
+    if zero_band is not None and lam.size:
         band = np.nan_to_num(np.asarray(zero_band, float), nan=0.0, posinf=0.0)
-        lam[np.abs(lam) <= band] = 0.0
+        i = int(np.argmin(np.abs(np.nan_to_num(lam, nan=np.inf))))
+        if abs(lam[i]) <= band[i]:
+            lam[i] = 0.0
     lam = np.sort(lam)[::-1]
     if lam.size == 0 or not np.isfinite(lam[0]):
         return float("nan")

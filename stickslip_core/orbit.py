@@ -55,13 +55,17 @@ def resolve_method(system, params, settings):
         raise InputError("settings.method", f"'exact' needs system stickslip_exact, not {system.name!r}",
                          ", ".join(m for m in METHODS) + ", auto")
     if name == "auto":
-        # The stiff solver pays where a mass sticks at a high contraction rate, for lambda1 and
-        # lambda2 only (the lower exponents live in the stiff directions and need small steps
-        # anyway) and at rtol >= 1e-6 (it is of order 3; at 1e-7 it lost on one of four
-        # sticking cases): measured in benchmarks/stiff.py.
-        stiff = (stiffness_ratio(system, params) > 2000.0 and settings.rtol >= 1e-6
-                 and settings.exponents <= system.dim - system.n_contacts)
-        return "ros34pw2" if ("ros34pw2" in METHODS and stiff) else "dp5"
+        # Rodas5P (order 5, exact extended Jacobian) wherever a mass sticks at a high
+        # contraction rate: on the paper's sticking cases (rates 5e3..7e4) it beat DP5 at equal
+        # lambda1 error at every tolerance and number of exponents measured (benchmarks/stiff.py,
+        # benchmarks/out/stiff*.csv): 1.4-7x at lambda1 errors ~1e-9, 10-30x at 1e-5..1e-7. It
+        # also beats the third-order W-method ROS34PW2 at equal error everywhere but at very
+        # loose tolerances, and unlike it keeps its order for the tangent vectors, so the
+        # number of exponents does not enter. Non-stiff points (Fig. 9's default, rate 637;
+        # Lorenz) run DP5, whose steps there are set by accuracy, not stability.
+        if stiffness_ratio(system, params) > 2000.0 and "rodas5p" in METHODS:
+            return "rodas5p"
+        return "dp5"
     if name not in METHODS:
         raise InputError("settings.method", f"method {name!r} is not available", ", ".join(METHODS) + ", auto")
     return name
@@ -84,6 +88,61 @@ def initial_frame(n, m):
     return q[:, :m]
 
 
+class Stepper:
+    """The plain arrays one trajectory's kernel calls share, and ``step_to(t0, t1, accumulate)``.
+
+    z: extended state (x, m tangent vectors from ``initial_frame``, divergence integral);
+    acc, poinc, stats, cstate: accumulators, section buffer, counters, controller state
+    (``integrators.layout``). ``section`` None disables sections; ``h_max`` overrides the
+    settings' largest step.
+    """
+
+    def __init__(self, sysm, params, x, settings, method, m, section=None, h_max=None):
+        n = sysm.dim
+        self.p = sysm.param_vector(params)
+        cfg = self.cfg = np.zeros(L.N_CFG)
+        cfg[L.RTOL] = settings.rtol
+        cfg[L.ATOL] = settings.atol
+        cfg[L.H_MAX] = settings.h_max if h_max is None else h_max
+        cfg[L.ESCAPE_NORM] = settings.escape_norm
+        cfg[L.SECTION_VALUE] = section.value if section else 0.0
+        cfg[L.STICK_THRESHOLD] = settings.stick_threshold / params["eps"] if "eps" in params else 0.0
+        cfg[L.H_FIXED] = min(settings.h, cfg[L.H_MAX])
+        icfg = self.icfg = np.zeros(L.N_ICFG, dtype=np.int64)
+        icfg[L.N_TANGENT] = m
+        icfg[L.MAX_STEPS] = settings.max_steps
+        icfg[L.SECTION_INDEX] = section.index if section else -1
+        icfg[L.SECTION_DIRECTION] = section.direction if section else L.DIR_DOWN
+        icfg[L.TANGENT_IN_ERROR] = 1 if settings.tangent_in_error else 0
+        icfg[L.NEED_DIVERGENCE] = 1 if m > 0 else 0
+        self.z = np.zeros(n * (1 + m) + 1)
+        self.z[:n] = x
+        if m:
+            self.z[n:n + n * m] = initial_frame(n, m).T.ravel()
+        self.poinc = np.zeros((settings.max_poincare if section else 1, 1 + n))
+        self.stats = np.zeros(L.N_STATS, dtype=np.int64)
+        self.cstate = np.zeros(L.N_CSTATE)
+        self.acc = np.zeros(L.ACC_LOG0 + max(m, 1))
+        if method == "exact":
+            from .integrators.exact import advance_exact
+            self._kernel = advance_exact
+            self._args = ()
+        else:
+            meth = METHODS[method]
+            icfg[L.FAMILY] = meth.family
+            icfg[L.CONTROLLER] = meth.controller
+            self._kernel = advance
+            self._args = (sysm.sid,)
+            self._tableau = (*tableau_arrays(meth), meth.q)
+
+    def step_to(self, t0, t1, accumulate):
+        """Advance z from t0 to t1; returns (status code, t reached)."""
+        tail = (self.cfg, self.icfg, self.z, t0, t1, accumulate, self.acc, self.poinc, self.stats, self.cstate)
+        if self._args:
+            return self._kernel(*self._args, self.p, *self._tableau, *tail)
+        return self._kernel(self.p, *tail)
+
+
 def run_orbit(system, params=None, x0=None, settings=None):
     """Integrate one point per ``settings``; returns an ``OrbitRun``. Never raises on numerical
     failure (the status says it); raises ``InputError`` on bad input before any work."""
@@ -99,63 +158,47 @@ def run_orbit(system, params=None, x0=None, settings=None):
         raise InputError("settings.exponents", f"at most {n} for system {sysm.name!r}, got {m}", f"0..{n}")
     section = Section.parse(settings.section or sysm.default_section, sysm.state_names, "settings.section")
     method = resolve_method(sysm, params, settings)
-    p = sysm.param_vector(params)
-
-    cfg = np.zeros(L.N_CFG)
-    cfg[L.RTOL] = settings.rtol
-    cfg[L.ATOL] = settings.atol
-    cfg[L.H_INIT] = 0.0
-    cfg[L.H_MAX] = settings.h_max
-    cfg[L.H_MIN] = 0.0
-    cfg[L.ESCAPE_NORM] = settings.escape_norm
-    cfg[L.SECTION_VALUE] = section.value
-    cfg[L.STICK_THRESHOLD] = settings.stick_threshold / params["eps"] if "eps" in params else 0.0
-    cfg[L.H_FIXED] = settings.h
-    icfg = np.zeros(L.N_ICFG, dtype=np.int64)
-    icfg[L.N_TANGENT] = m
-    icfg[L.MAX_STEPS] = settings.max_steps
-    icfg[L.SECTION_INDEX] = section.index
-    icfg[L.SECTION_DIRECTION] = section.direction
-    icfg[L.TANGENT_IN_ERROR] = 1 if settings.tangent_in_error else 0
-    icfg[L.NEED_DIVERGENCE] = 1 if m > 0 else 0
-
-    N = n * (1 + m) + 1
-    z = np.zeros(N)
-    z[:n] = x
-    if m:
-        z[n:n + n * m] = initial_frame(n, m).T.ravel()
-    poinc = np.zeros((settings.max_poincare, 1 + n))
-    stats = np.zeros(L.N_STATS, dtype=np.int64)
-    cstate = np.zeros(L.N_CSTATE)
-    acc = np.zeros(L.ACC_LOG0 + max(m, 1))
-
-    if method == "exact":
-        from .integrators.exact import advance_exact
-
-        def step_to(t0, t1, accumulate):
-            return advance_exact(p, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats, cstate)
-    else:
-        meth = METHODS[method]
-        icfg[L.FAMILY] = meth.family
-        icfg[L.CONTROLLER] = meth.controller
-        A, b, c, e, P = tableau_arrays(meth)
-        q = meth.q
-
-        def step_to(t0, t1, accumulate):
-            return advance(sysm.sid, p, A, b, c, e, P, q, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats, cstate)
+    st = Stepper(sysm, params, x, settings, method, m, section)
+    z, acc, poinc, stats, step_to = st.z, st.acc, st.poinc, st.stats, st.step_to
 
     run = OrbitRun(sysm, params, x.copy(), settings, method)
+    kernel_step_to = step_to
+
+    def step_to(t0, t1, accumulate):
+        # numba keeps Python's semantics for float division: x / 0.0 raises ZeroDivisionError
+        # inside the kernel (e.g. where the vector field overflows float64 at extreme
+        # parameters); that is a non-finite failure of this point, not of the program
+        try:
+            return kernel_step_to(t0, t1, accumulate)
+        except ArithmeticError as exc:
+            run.message = (f"{type(exc).__name__} in the integrator ({exc}) between t={t0:.6g} and t={t1:.6g}: "
+                           "the vector field is not finite in float64 here")
+            return L.NONFINITE, t0
+
     t_start = _time.perf_counter()
     seg_time, seg_logs = [], []
     stick = np.zeros(sysm.n_contacts)
     trace = 0.0
     code, t = L.OK, 0.0
-    if settings.transient > 0:
-        code, t = step_to(0.0, settings.transient, False)
     dt = settings.time / settings.n_history
+    if settings.transient > 0 and settings.max_wall > 0:
+        # the wall-clock limit is checked between calls of the kernel, so the transient runs in
+        # pieces as long as an averaging segment (at most 1000), not in one call of unbounded cost
+        pieces = min(1000, max(1, int(np.ceil(settings.transient / dt))))
+        for j in range(pieces):
+            code, t = step_to(t, settings.transient if j == pieces - 1 else (j + 1) * settings.transient / pieces,
+                              False)
+            if code != L.OK:
+                break
+            if _time.perf_counter() - t_start > settings.max_wall:
+                run.status, run.message = "max_wall", (f"wall-clock limit {settings.max_wall:g} s reached in the "
+                                                       f"transient at t={t:.6g}")
+                break
+    elif settings.transient > 0:
+        code, t = step_to(0.0, settings.transient, False)
     t0 = settings.transient
     k = 0
-    while code == L.OK and k < settings.n_history:
+    while code == L.OK and run.status == "ok" and k < settings.n_history:
         acc[:] = 0.0
         t1 = t0 + settings.time if k == settings.n_history - 1 else t0 + (k + 1) * dt
         code, t = step_to(t, t1, True)
@@ -183,7 +226,7 @@ def run_orbit(system, params=None, x0=None, settings=None):
     run.wall_s = _time.perf_counter() - t_start
     if run.status == "ok":
         run.status = L.STATUS_NAMES[code]
-        if code != L.OK:
+        if code != L.OK and not run.message:
             run.message = _failure_message(code, t, settings)
     run.t_end = t
     run.x_final = z[:n].copy()

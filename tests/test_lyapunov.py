@@ -93,3 +93,5 @@ def test_kaplan_yorke_counts_a_zero_within_its_band():
     """A cycle's zero exponent estimated slightly negative still gives D = 1."""
     assert kaplan_yorke([-1e-5, -0.09, -2.0]) == 0.0
     assert kaplan_yorke([-1e-5, -0.09, -2.0], zero_band=[5e-3, 5e-3, 5e-3]) == pytest.approx(1.0)
+    # only the exponent of the flow direction is snapped to zero, not every small one
+    assert kaplan_yorke([1e-3, -2e-4, -0.2, -12.0], zero_band=[0.01, 0.01, 0.3, 1.0]) == pytest.approx(2.005)

@@ -52,15 +52,14 @@ def run(args):
             raise InputError("--formats", f"unknown format {fmt!r}", "png, pdf, svg")
     if not (args.dpi > 0):
         raise InputError("--dpi", f"must be > 0, got {args.dpi}", "> 0")
+    from ..atlas import check_atlas
     path = Path(args.atlas)
-    if not path.is_file():
-        raise InputError("ATLAS", f"no such file: {path}", "an atlas file")
-    ds = xr.open_dataset(path)
+    check_atlas(path, "ATLAS")
+    ds = xr.open_dataset(path, engine="h5netcdf")
     overlay = None
     if args.overlay:
-        if not Path(args.overlay).is_file():
-            raise InputError("--overlay", f"no such file: {args.overlay}", "an atlas file")
-        overlay = xr.open_dataset(args.overlay)
+        check_atlas(args.overlay, "--overlay")
+        overlay = xr.open_dataset(args.overlay, engine="h5netcdf")
     n_swept = len(render.swept_dims(ds))
     names = wanted or [f for f in FIGURES if _applies(f, ds, n_swept)]
     out = Path(args.out)
