@@ -30,7 +30,7 @@ test: $(STAMP)
 test-extensive: $(STAMP)
 	STICKSLIP_EXTENSIVE=1 $(BIN)/python -m pytest -q
 
-include workflow/make.mk
+-include workflow/make.mk
 
 clean:
 	rm -rf $(VENV) results logs .snakemake
