@@ -43,8 +43,12 @@ class OrbitRun:
     stopped_early: str = ""
 
 
+WALL = -1              # run_orbit's own code: the wall-clock limit was reached
+WALL_PIECES = 20       # kernel calls per averaging segment when a wall-clock limit is set
+
+
 def resolve_method(system, params, settings):
-    """The method a point runs with; ``auto`` picks by model and stiffness (docs/performance.md)."""
+    """The method a point runs with; ``auto`` picks by model and stiffness (benchmarks/stiff.py)."""
     name = settings.method
     if system.exact:
         if name not in ("auto", "exact"):
@@ -55,17 +59,27 @@ def resolve_method(system, params, settings):
         raise InputError("settings.method", f"'exact' needs system stickslip_exact, not {system.name!r}",
                          ", ".join(m for m in METHODS) + ", auto")
     if name == "auto":
-        # Rodas5P (order 5, exact extended Jacobian) wherever a mass sticks at a high
-        # contraction rate: on the paper's sticking cases (rates 5e3..7e4) it beat DP5 at equal
-        # lambda1 error at every tolerance and number of exponents measured (benchmarks/stiff.py,
-        # benchmarks/out/stiff*.csv): 1.4-7x at lambda1 errors ~1e-9, 10-30x at 1e-5..1e-7. It
-        # also beats the third-order W-method ROS34PW2 at equal error everywhere but at very
-        # loose tolerances, and unlike it keeps its order for the tangent vectors, so the
-        # number of exponents does not enter. Non-stiff points (Fig. 9's default, rate 637;
-        # Lorenz) run DP5, whose steps there are set by accuracy, not stability.
-        if stiffness_ratio(system, params) > 2000.0 and "rodas5p" in METHODS:
-            return "rodas5p"
-        return "dp5"
+        # Rodas5P (order 5, exact extended Jacobian) where a mass sticks at a high contraction
+        # rate AND the law's velocity weakening gamma makes the masses stick much of the time.
+        # Measured (benchmarks/stiff.py, benchmarks/out/stiff*.csv; CPU time at equal lambda1
+        # and Poincare error): on Figs. 3, 7, 17, 18 and the Fig. 12 line (gamma 2..3, rates
+        # 5e3..4.5e4, sticking 75-95% of the time) it beat DP5 at every tolerance: 1.4-11x at
+        # the errors of DP5 at rtol 1e-8, 3-18x at 1e-6, 8-100x at 1e-4 (up to 19x / 42x / 79x
+        # for Poincare points at xi2 = 0.3), and beat ROS34PW2 almost everywhere; on the Fig. 28
+        # line (xi2 = 0.7, rate 1.9e4) it tied or won at gamma = 0.25 (1.0-4.5x; the masses
+        # stick 20%/70%) but lost at gamma = 0.15 (0.2-0.7x at equal Poincare error; 10%/37%),
+        # where DP5's stability-bound steps are few and the chaotic slip phases set the cost.
+        # Only for up to dim - n_contacts exponents: the lower tangent vectors lie in the stiff
+        # directions (one per contact), and re-normalised every step they restart the fast
+        # transient exp(-rate t) at unit size, which any method must resolve to get log r_kk
+        # (an L-stable step would return |R(-h rate)| instead); Rodas5P then takes DP5-like
+        # steps at ~4x the cost per step (Fig. 7, 20 time units, 4 exponents, rtol 1e-8:
+        # 5.7 s against DP5's 2.2 s, with 1e-2..1e-1 of DP5's errors in lambda3, lambda4).
+        # Non-stiff points (Fig. 9's default, rate 637; Lorenz) run DP5, whose steps there
+        # are set by accuracy, not stability.
+        stiff = (stiffness_ratio(system, params) > 2000.0 and params.get("gamma", 0.0) >= 0.2
+                 and settings.exponents <= system.dim - system.n_contacts)
+        return "rodas5p" if (stiff and "rodas5p" in METHODS) else "dp5"
     if name not in METHODS:
         raise InputError("settings.method", f"method {name!r} is not available", ", ".join(METHODS) + ", auto")
     return name
@@ -181,36 +195,39 @@ def run_orbit(system, params=None, x0=None, settings=None):
     trace = 0.0
     code, t = L.OK, 0.0
     dt = settings.time / settings.n_history
-    if settings.transient > 0 and settings.max_wall > 0:
-        # the wall-clock limit is checked between calls of the kernel, so the transient runs in
-        # pieces as long as an averaging segment (at most 1000), not in one call of unbounded cost
-        pieces = min(1000, max(1, int(np.ceil(settings.transient / dt))))
-        for j in range(pieces):
-            code, t = step_to(t, settings.transient if j == pieces - 1 else (j + 1) * settings.transient / pieces,
-                              False)
-            if code != L.OK:
-                break
+    # The wall-clock limit can be checked only between calls of the kernel: with one set, every
+    # call (the transient, each averaging segment) is cut into pieces of dt / WALL_PIECES, so a
+    # point overshoots the limit by at most one piece (and makes at most ~2000 calls: pieces are
+    # at least 1/2000 of the whole time). More step ends, so results with a limit differ in the
+    # last bits from those without one; they depend on the machine anyway.
+    piece = (max(dt / WALL_PIECES, (settings.transient + settings.time) / 2000.0) if settings.max_wall > 0
+             else np.inf)
+
+    def run_to(t, t1, accumulate):
+        while True:
+            t_next = t1 if t1 - t <= piece * (1 + 1e-9) else t + piece
+            code, t = step_to(t, t_next, accumulate)
+            if code != L.OK or t_next == t1:
+                return code, t
             if _time.perf_counter() - t_start > settings.max_wall:
-                run.status, run.message = "max_wall", (f"wall-clock limit {settings.max_wall:g} s reached in the "
-                                                       f"transient at t={t:.6g}")
-                break
-    elif settings.transient > 0:
-        code, t = step_to(0.0, settings.transient, False)
+                return WALL, t
+
+    if settings.transient > 0:
+        code, t = run_to(0.0, settings.transient, False)
     t0 = settings.transient
     k = 0
-    while code == L.OK and run.status == "ok" and k < settings.n_history:
+    while code == L.OK and k < settings.n_history:
         acc[:] = 0.0
         t1 = t0 + settings.time if k == settings.n_history - 1 else t0 + (k + 1) * dt
-        code, t = step_to(t, t1, True)
+        code, t = run_to(t, t1, True)
         seg_time.append(acc[L.ACC_TIME])
         seg_logs.append(acc[L.ACC_LOG0:L.ACC_LOG0 + m].copy())
         stick += acc[L.ACC_STICK0:L.ACC_STICK0 + sysm.n_contacts]
         trace += acc[L.ACC_TRACE]
         k += 1
+        if code == L.OK and settings.max_wall > 0 and _time.perf_counter() - t_start > settings.max_wall:
+            code = WALL
         if code != L.OK:
-            break
-        if settings.max_wall > 0 and _time.perf_counter() - t_start > settings.max_wall:
-            run.status, run.message = "max_wall", f"wall-clock limit {settings.max_wall:g} s reached at t={t:.6g}"
             break
         if settings.stop_when_periodic and stats[L.N_STORED] >= 8:
             per = find_period(poinc[:stats[L.N_STORED], 1:], settings)
@@ -224,7 +241,10 @@ def run_orbit(system, params=None, x0=None, settings=None):
                 run.stopped_early = f"stderr(lambda1)={se:.3g} <= target at t={t:.6g}"
                 break
     run.wall_s = _time.perf_counter() - t_start
-    if run.status == "ok":
+    if code == WALL:
+        run.status, run.message = "max_wall", (f"wall-clock limit {settings.max_wall:g} s reached at t={t:.6g}"
+                                               + (" (in the transient)" if t < settings.transient else ""))
+    elif run.status == "ok":
         run.status = L.STATUS_NAMES[code]
         if code != L.OK and not run.message:
             run.message = _failure_message(code, t, settings)

@@ -7,7 +7,12 @@ from dataclasses import asdict, dataclass, fields, replace
 
 from .errors import InputError
 
-METHOD_NAMES = ("auto", "dp5", "rk4", "paper", "ros34pw2", "exact")
+METHOD_NAMES = ("auto", "dp5", "rk4", "paper", "ros34pw2", "rodas5p", "exact")
+# Upper limits of the integer settings: max_steps is an int64 in the kernels; max_poincare rows of
+# (1 + n) float64 are allocated per point (1e8: 4 GB); each of n_history segments is a Python-level
+# call; max_period bounds the period search.
+INT_LIMITS = {"exponents": 64, "max_steps": 2 ** 63 - 1, "max_poincare": 10 ** 8, "n_history": 10 ** 6,
+              "n_batches": 10 ** 6, "max_period": 10 ** 6}
 
 
 @dataclass(frozen=True)
@@ -51,6 +56,9 @@ class Settings:
             v = getattr(self, name)
             if not (isinstance(v, int) and not isinstance(v, bool) and v >= lo):
                 raise InputError(f"settings.{name}", f"must be an integer >= {lo}, got {v!r}", f"integer >= {lo}")
+            if v > INT_LIMITS[name]:        # beyond: int64 overflow in the kernels, or memory/loops no run finishes
+                raise InputError(f"settings.{name}", f"must be <= {INT_LIMITS[name]}, got {v!r}",
+                                 f"integer {lo}..{INT_LIMITS[name]}")
         if self.n_history % self.n_batches:
             raise InputError("settings.n_history", f"{self.n_history} is not a multiple of n_batches={self.n_batches}",
                              "a multiple of n_batches")

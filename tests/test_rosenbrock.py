@@ -386,17 +386,26 @@ def test_lorenz_exponents_by_ros34pw2():
 
 
 def test_auto_picks_the_stiff_solver_only_where_it_pays():
+    """Rodas5P where a mass sticks at a high contraction rate and the velocity weakening makes
+    it stick much of the time, at any tolerance, for up to two exponents (benchmarks/stiff.py);
+    DP5 elsewhere."""
     sysm = get_system("stickslip")
     fig7 = sysm.params(FIG7[0])
-    assert resolve_method(sysm, fig7, Settings(method="auto", rtol=1e-6, exponents=1)) == "ros34pw2"
-    assert resolve_method(sysm, fig7, Settings(method="auto", rtol=1e-6, exponents=2)) == "ros34pw2"
-    # the lower exponents live in the stiff directions: they need small steps anyway
-    assert resolve_method(sysm, fig7, Settings(method="auto", rtol=1e-6, exponents=4)) == "dp5"
-    # third order loses to DP5's fifth at tight tolerances
-    assert resolve_method(sysm, fig7, Settings(method="auto", rtol=1e-8, exponents=1)) == "dp5"
+    for rtol in (1e-4, 1e-6, 1e-8, 1e-10):
+        for m in (0, 1, 2):
+            assert resolve_method(sysm, fig7, Settings(method="auto", rtol=rtol, exponents=m)) == "rodas5p"
+    # the lower tangent vectors live in the stiff directions: every method must resolve them
+    for m in (3, 4):
+        assert resolve_method(sysm, fig7, Settings(method="auto", rtol=1e-8, exponents=m)) == "dp5"
     # the Fig. 9 default point (contraction rate 637, it does not stick)
     assert resolve_method(sysm, sysm.params(), Settings(method="auto", rtol=1e-6, exponents=1)) == "dp5"
+    # eps = 1e2 makes Fig. 7's law soft (rate 637): explicit steps are then set by accuracy
+    assert resolve_method(sysm, dict(fig7, eps=1e2), Settings(method="auto")) == "dp5"
+    # weak velocity weakening: the masses stick little, DP5's stability-bound steps are few
+    # (the Fig. 28 line at gamma = 0.15, measured 0.4-0.9x for Rodas5P)
+    assert resolve_method(sysm, dict(fig7, gamma=0.15), Settings(method="auto")) == "dp5"
     assert resolve_method(get_system("lorenz"), get_system("lorenz").params(), Settings(method="auto")) == "dp5"
+    assert resolve_method(sysm, fig7, Settings(method="ros34pw2")) == "ros34pw2"
 
 
 @pytest.mark.extensive
@@ -415,3 +424,309 @@ def test_long_sticking_runs_agree_with_dp5(case):
     a, b = exponents_from_run(ros), exponents_from_run(dp5)
     assert abs(a.values[0] - b.values[0]) < 3 * max(a.stderr[0], b.stderr[0]) + 1e-4, (a.values, b.values, a.stderr)
     assert dp5.stats["n_steps"] > 3 * ros.stats["n_steps"]
+
+
+# === Rodas5P (Steinebach 2023) with the exact extended Jacobian ===========================
+
+from stickslip_core.integrators.tableaus import RODAS5P  # noqa: E402
+
+R5 = RODAS5P
+S5 = R5.stages
+A5, B5, C5, E5, P5 = tableau_arrays(METHODS["rodas5p"])
+
+
+def rooted_trees(order):
+    """All rooted trees with ``order`` vertices, each as the sorted tuple of its subtrees (the
+    single vertex is ()). 1, 1, 2, 4, 9, 20 trees of orders 1..6 (Butcher 2008, Table 300)."""
+    if order == 1:
+        return [()]
+    found = set()
+
+    def forests(remaining, smallest):
+        """Multisets of subtrees with ``remaining`` vertices, in non-increasing (size, tree)."""
+        if remaining == 0:
+            yield ()
+            return
+        for k in range(remaining, 0, -1):
+            for t in rooted_trees(k):
+                key = (k, t)
+                if smallest is not None and key > smallest:
+                    continue
+                for rest in forests(remaining - k, key):
+                    yield (t,) + rest
+
+    for f in forests(order - 1, None):
+        found.add(tuple(sorted(f)))
+    return sorted(found)
+
+
+def tree_size(t):
+    return 1 + sum(tree_size(u) for u in t)
+
+
+def tree_density(t):
+    """gamma(t) = |t| prod gamma(subtrees): the exact solution's B-series is 1/gamma(t)."""
+    g = tree_size(t)
+    for u in t:
+        g *= tree_density(u)
+    return g
+
+
+def rosenbrock_weights(t, alpha, G):
+    """B-series coefficients k_i(t) of the stages of k_i = h f(y0 + sum_j alpha_ij k_j) +
+    h f'(y0) sum_{j<=i} gamma_ij k_j: the first term gives prod_l (alpha k(t_l)) for
+    t = [t_1..t_r] (Hairer, Lubich & Wanner 2006, III.1), the Jacobian term adds
+    (Gamma k)(t_1) for r = 1 (f'(y0) F(t_1) = F([t_1]))."""
+    w = np.ones(alpha.shape[0])
+    for u in t:
+        w = w * (alpha @ rosenbrock_weights(u, alpha, G))
+    if len(t) == 1:
+        w = w + G @ rosenbrock_weights(t[0], alpha, G)
+    return w
+
+
+def rosenbrock_residuals(b, alpha, G, order):
+    """max |b . k(t) - 1/gamma(t)| over the trees of each order 1..order (the order conditions
+    of Rosenbrock methods with the exact Jacobian, Hairer & Wanner 1996, IV.7)."""
+    return [max(abs(b @ rosenbrock_weights(t, alpha, G) - 1.0 / tree_density(t)) for t in rooted_trees(q))
+            for q in range(1, order + 1)]
+
+
+def test_rooted_tree_counts():
+    assert [len(rooted_trees(q)) for q in range(1, 7)] == [1, 1, 2, 4, 9, 20]
+    assert tree_density(((), ())) == 3 and tree_density((((),),)) == 6
+
+
+def test_rosenbrock_b_series_confirms_ros34pw2_order_three():
+    """Cross-check of the B-series code on the colleague-verified W-method: with T = J it is a
+    Rosenbrock method of order exactly 3."""
+    res = rosenbrock_residuals(TAB.b_sol, TAB.alpha, TAB.gamma_matrix, 4)
+    assert max(res[:3]) < 1e-14 and res[3] > 1e-3, res
+
+
+def test_rodas5p_satisfies_the_rosenbrock_order_conditions():
+    """All 17 conditions of order 5 (and not those of order 6); the embedded method all 8 of
+    order 4 (and not order 5)."""
+    res = rosenbrock_residuals(R5.b_sol, R5.alpha, R5.gamma_matrix, 6)
+    assert max(res[:5]) < 1e-13 and res[5] > 1e-4, res
+    emb = rosenbrock_residuals(R5.b_emb, R5.alpha, R5.gamma_matrix, 5)
+    assert max(emb[:4]) < 1e-13 and emb[4] > 1e-4, emb
+    assert (R5.order, R5.error_order, METHODS["rodas5p"].q) == (5, 4, 5.0)
+
+
+def test_rodas5p_is_not_a_w_method():
+    """With an approximate T its order drops: the W-conditions of order 3 fail. This is why
+    the kernel uses the exact extended Jacobian (Hessian coupling included) for it."""
+    e, b, alpha, G = np.ones(S5), R5.b_sol, R5.alpha, R5.gamma_matrix
+    # weights of the elementary differentials with a T-vertex (absent from the exact solution)
+    t_vertex = [b @ G @ e, b @ alpha @ G @ e, b @ G @ alpha @ e, b @ G @ G @ e]
+    assert max(abs(v) for v in t_vertex) > 1e-2, t_vertex
+    assert not R5.w_method and METHODS["rodas5p"].tableau.c[S5 + 1] == 1.0
+
+
+def test_rodas5p_packed_arrays_are_the_published_coefficients():
+    """The round trip transformed -> (alpha, Gamma, b) -> packed arrays returns the printed
+    coefficients, and the method is stiffly accurate twice (y1 and y1_hat are the last two
+    stage values), so the error estimate is u_8."""
+    a6 = np.array([-7.502846399306121, 2.561846144803919, -11.627539656261098, -0.18268767659942256,
+                   0.030198172008377946])
+    np.testing.assert_allclose(A5[5, :5], a6, rtol=1e-13)
+    np.testing.assert_allclose(A5[7], np.concatenate([a6, [1.0, 1.0, 0.0]]), rtol=1e-13, atol=1e-13)
+    assert A5[S5 + 3, 0] == pytest.approx(147.12150275711716, rel=1e-13)    # C41
+    assert A5[S5 + 7, 6] == pytest.approx(-9.48861652309627, rel=1e-12)     # C87
+    assert A5[2 * S5, 0] == pytest.approx(25.948786856663858, rel=1e-15)    # h21
+    np.testing.assert_allclose(B5, np.concatenate([a6, [1, 1, 1]]), rtol=1e-13, atol=1e-13)
+    np.testing.assert_allclose(E5[:S5], np.eye(S5)[-1], atol=1e-13)
+    beta = R5.alpha + R5.gamma_matrix
+    np.testing.assert_allclose(R5.b_sol, beta[-1], atol=1e-14)
+    np.testing.assert_allclose(R5.b_emb, beta[-2], atol=1e-14)
+    assert C5[S5] == pytest.approx(0.21193756319429014, rel=1e-15) and C5[S5 + 2] == 0.0
+
+
+def _stability(tab, b, z):
+    Bm = tab.alpha + tab.gamma_matrix
+    return 1.0 + z * (b @ np.linalg.solve(np.eye(tab.stages) - z * Bm, np.ones(tab.stages)))
+
+
+def test_rodas5p_is_l_stable_with_an_l_stable_embedded_method():
+    y = np.concatenate([-np.logspace(-3, 8, 300), np.logspace(-3, 8, 300)])
+    for b in (R5.b_sol, R5.b_emb):
+        assert max(abs(_stability(R5, b, 1j * v)) for v in y) <= 1.0 + 1e-12
+        assert abs(_stability(R5, b, -1e12)) < 1e-9
+    assert abs(_stability(R5, R5.b_sol, -1.0) - math.exp(-1.0)) < 1e-4
+
+
+def test_rodas5p_dense_output_has_order_four():
+    """y(theta) = y0 + sum_j u_j [m_j theta + sum_r H_rj theta^r (1 - theta)] satisfies the
+    conditions b(theta) . k(t) = theta^|t| / gamma(t) for |t| <= 4 (not 5) at every theta, and
+    the packed P evaluates it from K[1] = (y1 - y0)/h, K[1 + r] = D_r/h."""
+    H = np.asarray(R5.dense)
+    for th in (0.2, 0.5, 0.9):
+        m_th = B5 * th + sum(H[r] * th ** (r + 1) * (1 - th) for r in range(H.shape[0]))
+        b_th = R5.gamma_matrix.T @ m_th
+        res = [max(abs(b_th @ rosenbrock_weights(t, R5.alpha, R5.gamma_matrix) - th ** q / tree_density(t))
+                   for t in rooted_trees(q)) for q in range(1, 6)]
+        assert max(res[:4]) < 1e-13 and res[4] > 1e-5, (th, res)
+        poly = P5 @ th ** np.arange(1, P5.shape[1] + 1)          # weights of K[0..q+1]
+        np.testing.assert_allclose(poly, [0.0, th] + [th ** r * (1 - th) for r in range(1, H.shape[0] + 1)],
+                                   atol=1e-15)
+    assert P5.shape[0] <= S5           # the rows K[1..q+1] are free stage rows after the step
+
+
+# --- the kernel with the exact extended Jacobian ------------------------------------------
+
+def _extended_reference(system, z0, T, m):
+    sy = get_system(system)
+    p = sy.param_vector(sy.params())
+    n = sy.dim
+
+    def F(t, z):
+        out, J = np.zeros(z.size), np.zeros((n, n))
+        extended_rhs(sy.sid, p, z, n, m, True, out, J)
+        return out
+    return solve_ivp(F, (0.0, T), z0, method="DOP853", rtol=1e-13, atol=1e-13).y[:, -1]
+
+
+def _rodas_fixed_steps(system, z0, T, nsteps, m, c_packed=C5):
+    sy = get_system(system)
+    p = sy.param_vector(sy.params())
+    n = sy.dim
+    N = z0.size
+    w = dict(K=np.zeros((S5 + 1, N)), W=np.zeros((S5 + 1, N)), z_new=np.zeros(N), z_tmp=np.zeros(N),
+             err=np.zeros(N), J=np.zeros((n, n)), LU=np.zeros((n, n)), piv=np.zeros(n, dtype=np.int64),
+             counts=np.zeros(2, dtype=np.int64))
+    z = z0.copy()
+    extended_rhs(sy.sid, p, z, n, m, True, w["K"][0], w["J"])
+    for _ in range(nsteps):
+        ros_step(sy.sid, p, z, T / nsteps, A5, B5, c_packed, E5, n, m, True, w["K"], w["W"], w["z_new"],
+                 w["z_tmp"], w["err"], w["J"], w["LU"], w["piv"], w["counts"])
+        z[:] = w["z_new"]
+        w["K"][0] = w["K"][S5]
+    return z
+
+
+def _measured_orders(system, c_packed, m=2, T=0.5, steps=(25, 50, 100)):
+    n = get_system(system).dim
+    rng = np.random.default_rng(4)
+    z0 = np.zeros(n * (1 + m) + 1)
+    z0[:n] = get_system(system).default_x0
+    z0[n:n + n * m] = rng.normal(size=n * m)
+    ref = _extended_reference(system, z0, T, m)
+    errs = []
+    for k in steps:
+        z = _rodas_fixed_steps(system, z0, T, k, m, c_packed)
+        errs.append([np.max(np.abs(z[:n] - ref[:n])), np.max(np.abs(z[n:-1] - ref[n:-1])), abs(z[-1] - ref[-1])])
+    errs = np.array(errs)
+    return np.log2(errs[-2] / errs[-1]), errs
+
+
+@pytest.mark.parametrize("system", ["hyperrossler", "lorenz"])
+def test_rodas5p_order_five_for_state_tangent_vectors_and_divergence(system):
+    """Fixed steps against DOP853 at 1e-13 on systems whose Hessian coupling is non-zero: order 5
+    for the state, two tangent vectors and the divergence integral (tau needs grad tr J: with
+    hyperrossler tr J = a + x + d)."""
+    rates, errs = _measured_orders(system, C5)
+    assert np.all(np.abs(rates[:2] - 5.0) < 0.35), (rates, errs)
+    assert errs[-1, 2] < 1e-11 or abs(rates[2] - 5.0) < 0.5, (rates, errs)
+
+
+def test_rodas5p_without_the_hessian_coupling_loses_its_tangent_order():
+    """The same steps with the block-diagonal T of the W-methods (c[s + 1] = 0): the state keeps
+    order 5 (its block is exact), the tangent vectors and tau fall to order 2."""
+    c_w = C5.copy()
+    c_w[S5 + 1] = 0.0
+    rates, errs = _measured_orders("hyperrossler", c_w)
+    assert abs(rates[0] - 5.0) < 0.35 and rates[1] < 2.6 and rates[2] < 2.6, (rates, errs)
+
+
+def _harmonic_rodas(h, T=10.0):
+    """x'' = -x through the driver with fixed steps: error at T and of the section x = 0 down."""
+    sysm = get_system("harmonic")
+    p = sysm.param_vector(sysm.params())
+    cfg = np.zeros(L.N_CFG)
+    cfg[[L.RTOL, L.ATOL, L.H_MAX, L.ESCAPE_NORM, L.H_FIXED]] = [1e-6, 1e-6, 10.0, 1e9, h]
+    icfg = np.zeros(L.N_ICFG, dtype=np.int64)
+    icfg[L.MAX_STEPS] = 10**8
+    icfg[L.CONTROLLER] = L.CTRL_FIXED
+    icfg[L.FAMILY] = L.FAMILY_ROSENBROCK
+    icfg[L.SECTION_INDEX] = 0
+    icfg[L.SECTION_DIRECTION] = L.DIR_DOWN
+    z = np.array([1.0, 0.0, 0.0])
+    poinc = np.zeros((16, 3))
+    stats = np.zeros(L.N_STATS, dtype=np.int64)
+    status, t = advance(sysm.sid, p, A5, B5, C5, E5, P5, 5.0, cfg, icfg, z, 0.0, T, True,
+                        np.zeros(L.ACC_LOG0 + 1), poinc, stats, np.zeros(L.N_CSTATE))
+    assert status == L.OK and t == T
+    k = stats[L.N_STORED]
+    t_exact = np.pi / 2 + 2 * np.pi * np.arange(k)
+    sec_err = max(np.max(np.abs(poinc[:k, 0] - t_exact)), np.max(np.abs(poinc[:k, 2] + 1)))
+    return max(abs(z[0] - math.cos(T)), abs(z[1] + math.sin(T))), sec_err
+
+
+def test_rodas5p_order_five_and_its_dense_output_through_the_driver():
+    """Known solution x = cos t: the step has order >= 5, and the section points found on the
+    method's own continuous extension (order 4, local error O(h^5)) converge at order 5 too
+    (a cubic Hermite interpolant, local error O(h^4), would stop at 4)."""
+    errs = [_harmonic_rodas(h) for h in (0.2, 0.1, 0.05)]
+    assert math.log2(errs[-2][0] / errs[-1][0]) > 4.7, errs      # at least 5 (5.8 on this linear problem)
+    assert math.log2(errs[-2][1] / errs[-1][1]) > 4.6, errs
+
+
+# --- the stick-slip model with Rodas5P ----------------------------------------------------
+
+def test_rodas5p_full_spectrum_of_a_sticking_case_obeys_liouville():
+    """Fig. 7 (both masses stick at first), four exponents: sum = mean divergence to 1e-5."""
+    run = _run(FIG7, "rodas5p", 1e-7, 2.0, m=4)
+    ex = exponents_from_run(run)
+    assert np.all(run.stick_time / 2.0 > 0.5)
+    assert abs(ex.values.sum() - ex.divergence_mean) < 1e-5 * abs(ex.divergence_mean), (ex.values, ex.divergence_mean)
+    assert ex.values[-1] < -1000.0
+
+
+def test_rodas5p_agrees_with_dp5_at_tight_tolerance_at_far_fewer_steps():
+    """Fig. 3 over 50 time units (it sticks 90% of the time): lambda1 and the Poincare points of
+    Rodas5P at rtol 1e-9 and of DP5 at 1e-11 agree to the integration error."""
+    T = 50.0
+    ros = _run(FIG3, "rodas5p", 1e-9, T)
+    ref = _run(FIG3, "dp5", 1e-11, T)
+    assert np.all(ros.stick_time / T > 0.8)
+    lam = [exponents_from_run(r).values[0] for r in (ros, ref)]
+    assert abs(lam[0] - lam[1]) < 2e-9, lam                                        # measured 1.4e-10
+    assert len(ros.poincare) == len(ref.poincare) >= 3
+    np.testing.assert_allclose(ros.poincare[:, 0], ref.poincare[:, 0], atol=1e-8)    # 9.5e-10
+    np.testing.assert_allclose(ros.poincare[:, 1:], ref.poincare[:, 1:], atol=1e-9)  # 1.3e-11
+    assert ref.stats["n_steps"] > 15 * ros.stats["n_steps"], (ref.stats, ros.stats)  # 23
+
+
+def test_rodas5p_symmetric_saddle_cycle_stays_on_its_invariant_subspace():
+    """As for ROS34PW2: the symmetrised solves keep y1 = y2 bit for bit (the tangent blocks and
+    the Hessian coupling do not feed back into the state), a 1e-9 nudge still leaves."""
+    T = 300.0
+    run = _run(FIG3, "rodas5p", 1e-6, T)
+    assert run.x_final[0] == run.x_final[2] and run.x_final[1] == run.x_final[3]
+    assert np.array_equal(run.poincare[:, 1], run.poincare[:, 3])
+    assert exponents_from_run(run).values[0] > 0.05
+    params, x0 = FIG3
+    nudged = _run((params, (0.0, 0.2, 1e-9, 0.2)), "rodas5p", 1e-6, T)
+    assert np.max(np.abs(nudged.poincare[:, 1] - nudged.poincare[:, 3])) > 1e-3
+
+
+@pytest.mark.extensive
+@pytest.mark.parametrize("case", ["fig17", "fig18"])
+def test_rodas5p_long_sticking_runs_agree_with_dp5(case):
+    """2000 time units of Figs. 17 and 18: lambda1 of Rodas5P at rtol 1e-8 and of DP5 at 1e-10
+    agree within the batch-means error (plus 1e-6), at far fewer steps; four exponents of
+    Rodas5P over 200 time units sum to the mean divergence."""
+    cases = {
+        "fig17": (dict(gamma=3, beta=0.04, v0=0.2, alpha0=0.1, alpha1=0.03, alpha2=0, beta1=0.31, beta2=0.1,
+                       xi1=0.12, xi2=2), (0.0, 0.7, 0.0, 0.0)),
+        "fig18": (dict(gamma=2.09, beta=0.984, v0=0.043, alpha0=0.01, alpha1=0, alpha2=0.015, beta1=0.31,
+                       beta2=0.108, xi1=0.07, xi2=2.23), (0.0, 5.0, 0.0, -5.0)),
+    }
+    ros = _run(cases[case], "rodas5p", 1e-8, 2000.0)
+    dp5 = _run(cases[case], "dp5", 1e-10, 2000.0)
+    a, b = exponents_from_run(ros), exponents_from_run(dp5)
+    assert abs(a.values[0] - b.values[0]) < 3 * max(a.stderr[0], b.stderr[0]) + 1e-6, (a.values, b.values)
+    assert dp5.stats["n_steps"] > 10 * ros.stats["n_steps"]
+    full = exponents_from_run(_run(cases[case], "rodas5p", 1e-8, 200.0, m=4))
+    assert abs(full.values.sum() - full.divergence_mean) < 1e-5 * abs(full.divergence_mean), full.values

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import layout
-from .tableaus import DP5, RK4, ROS34PW2, Tableau
+from .tableaus import DP5, RK4, RODAS5P, ROS34PW2, Tableau
 
 
 @dataclass(frozen=True)
@@ -35,6 +35,8 @@ METHODS = {
                     "the paper's scheme: RK4 with the increment rule of Eqs. (11)-(12), delta = rtol"),
     "ros34pw2": Method("ros34pw2", ROS34PW2, layout.FAMILY_ROSENBROCK, layout.CTRL_PI,
                        "Rang-Angermann ROS34PW2, L-stable Rosenbrock-W 3(2), analytic Jacobian (stiff friction)"),
+    "rodas5p": Method("rodas5p", RODAS5P, layout.FAMILY_ROSENBROCK, layout.CTRL_PI,
+                      "Steinebach's Rodas5P, L-stable Rosenbrock 5(4), exact extended Jacobian (stiff friction)"),
 }
 
 

@@ -1,4 +1,4 @@
-"""One step of a linearly implicit Rosenbrock-W method, for the stiff smoothed friction law.
+"""One step of a linearly implicit Rosenbrock(-W) method, for the stiff smoothed friction law.
 
 While a mass sticks, the arctan-smoothed law contracts its velocity at a rate of about
 (2/pi) eps F_s / xi (6e3..2e4 at eps = 1e3), so explicit steps fall to ~1e-4 and below; an
@@ -8,17 +8,29 @@ The method, in the transformed variables of Hairer & Wanner (1996, Solving ODEs 
 Eqs. 7.25-7.26), with the coefficients packed by ``tableaus.RosenbrockTableau``:
 
     (I/(h gamma) - T) u_i = F(z + sum_{j<i} a_ij u_j) + sum_{j<i} (c_ij / h) u_j,   i = 1..s,
-    z_new = z + sum_i m_i u_i,   err = (I - h gamma T)^-1 sum_i (m_i - m_hat_i) u_i,
-
-the error estimate filtered as in Shampine (1980) and RADAU5 (see ``ros_step``).
+    z_new = z + sum_i m_i u_i,   err = sum_i (m_i - m_hat_i) u_i  (filtered for ROS34PW2).
 
 F is the extended right-hand side (state x, tangent vectors v_k with v_k' = J(x) v_k, and
-the divergence integral tau' = tr J(x)). T is the block-diagonal approximation
-diag(J(x), ..., J(x), 0) of the extended Jacobian: it drops the Hessian coupling d(J v)/dx and
-the gradient of tr J. A W-method keeps its order with any T (Steihaug & Wolfbrandt 1979; Rang
-& Angermann 2005), and T is exact on the state block and on the stiff part of every tangent
-block (d(J v)/dv = J), so one n x n LU of (I/(h gamma) - J) serves the state and all tangent
-vectors, and the tau component is explicit (its block of T is zero).
+the divergence integral tau' = tr J(x)). Its exact Jacobian is block lower-triangular,
+
+    [[J,        0, ..., 0],
+     [H(v_1),   J, ..., 0],        H(v) u = (d/dx [J(x) v]) u  (systems ``hess_vec``),
+     [ ...               ],        g = grad tr J(x),
+     [g^T,      0, ..., 0]],
+
+and T is one of two matrices, chosen by the tableau (``c[s + 1]``):
+
+* W-methods (ROS34PW2): the block-diagonal approximation diag(J, ..., J, 0), which drops the
+  Hessian coupling and g. A W-method keeps its order with any T (Steihaug & Wolfbrandt 1979;
+  Rang & Angermann 2005), and T is exact on the state block and on the stiff part of every
+  tangent block (d(J v)/dv = J); the tau stage is explicit.
+* Rosenbrock methods (Rodas5P): the exact extended Jacobian at z, without which they lose
+  their order (for the tangent vectors and tau; the state block is exact either way).
+
+Either way every stage needs only one n x n LU of (I/(h gamma) - J(x)): the solve with
+(I/(h gamma) - T) is a block forward substitution, the state block first, then each tangent
+block with its right-hand side augmented by H(v_k) w_x, then tau = h gamma (r_tau + g . w_x).
+g is assembled once per step from n (n + 1) / 2 calls of hess_vec (``trace_gradient``).
 
 Where the state lies exactly on the fixed space of a pairwise permutation symmetry of the
 field (the subspace y1 = y2 of the symmetric stick-slip model), each solve is symmetrised so
@@ -26,10 +38,14 @@ that the step stays on it to the last bit, as an explicit method does (``state_s
 
 Conventions shared with ``erk_step``: on entry K[0] = F(z), and J may be stale (after a
 rejected step it belongs to the rejected trial point), so J(x) is re-evaluated here; on exit
-z_new is the proposed solution, err the embedded error estimate (same layout as z), K[i] =
-F(stage i) for i < s, K[s] = F(z_new) and J = J(x_new) when F needs the Jacobian (m > 0 or
-the divergence), W[i] = u_i (W[s] is scratch); counts[0] += RHS evaluations, counts[1] +=
-Jacobian evaluations.
+z_new is the proposed solution, err the embedded error estimate (same layout as z), K[s] =
+F(z_new) and J = J(x_new) when F needs the Jacobian (m > 0 or the divergence), W[i] = u_i
+(W[s] is scratch); counts[0] += RHS evaluations, counts[1] += Jacobian evaluations
+(hess_vec calls are not counted). K[1..s-1] hold the stage derivatives F(stage i), except
+for a method with its own dense output (``tableaus.RosenbrockTableau``, q rows H): there the
+step leaves (z_new - z)/h in K[1] and D_r/h = sum_j H_rj u_j / h in K[1 + r], which the
+tableau's P turns into its continuous extension in ``dense.dense_component``. K[s] is scratch
+during the stages (g and the hess_vec output) until F(z_new) is stored there.
 On a singular iteration matrix z_new is set to nan, which the driver rejects (step / 10).
 """
 import math
@@ -130,14 +146,61 @@ def state_swap(z, f, J, n, sigma):
 
 
 @nb.njit(cache=True)
-def ros_step(sid, p, z, h, A, b, c, e, n, m, need_div, K, W, z_new, z_tmp, err, J, LU, piv, counts):
-    """One Rosenbrock-W step of size h from z; see the module docstring for the arrays.
+def trace_gradient(sid, x, p, n, g, ei, ek, out):
+    """g_k = d(tr J)/dx_k = sum_i d2 f_i / dx_i dx_k = sum_i (H(e_i) e_k)_i; ei, ek, out are
+    n-vectors of scratch. The second derivatives are symmetric, so the call for the pair
+    (i, k) also gives (H(e_k) e_i)_k = out_k: n (n + 1) / 2 calls of hess_vec."""
+    for r in range(n):
+        ei[r] = 0.0
+        ek[r] = 0.0
+        g[r] = 0.0
+    for i in range(n):
+        ei[i] = 1.0
+        for k in range(i, n):
+            ek[k] = 1.0
+            sysk.hess_vec(sid, x, p, ei, ek, out)
+            g[k] += out[i]
+            if k != i:
+                g[i] += out[k]
+            ek[k] = 0.0
+        ei[i] = 0.0
 
-    A: (2s) x s, rows 0..s-1 the stage coefficients a_ij, rows s..2s-1 the coupling c_ij;
-    b: (s,) solution weights m_i; c: (s + 1,), c[s] = gamma; e: (s + 1,) error weights."""
+
+@nb.njit(cache=True)
+def coupled_solve(sid, p, z, n, m, exact, need_div, LU, piv, x, hg, g, hv):
+    """The tangent and tau blocks of (I/(h gamma) - T) w = x, in place, once the state block
+    x[:n] holds w_x: with the exact extended Jacobian each tangent right-hand side gains
+    H(v_k) w_x (v_k from z, H at z's state; hv is n-vector scratch) and tau = h gamma (x_tau +
+    g . w_x); with the block-diagonal T the blocks decouple and tau = h gamma x_tau."""
+    last = x.size - 1
+    for k in range(m):
+        base = n + k * n
+        if exact:
+            sysk.hess_vec(sid, z[:n], p, z[base:base + n], x[:n], hv)
+            for r in range(n):
+                x[base + r] += hv[r]
+        lu_solve(LU, n, piv, x, base)
+    acc = x[last]
+    if exact and need_div:
+        for r in range(n):
+            acc += g[r] * x[r]
+    x[last] = hg * acc
+
+
+@nb.njit(cache=True)
+def ros_step(sid, p, z, h, A, b, c, e, n, m, need_div, K, W, z_new, z_tmp, err, J, LU, piv, counts):
+    """One Rosenbrock(-W) step of size h from z; see the module docstring for the arrays.
+
+    A: (2s + q) x s, rows 0..s-1 the stage coefficients a_ij, rows s..2s-1 the coupling c_ij,
+    rows 2s.. the q dense-output rows H; b: (s,) solution weights m_i; c: (s + 3,), c[s] =
+    gamma, c[s + 1] = 1 for the exact extended Jacobian (0: block-diagonal W), c[s + 2] = 1
+    to filter the error estimate; e: (s + 1,) error weights."""
     s = b.size
     N = z.size
     gam = c[s]
+    exact = c[s + 1] != 0.0
+    filtered = c[s + 2] != 0.0
+    n_dense = A.shape[0] - 2 * s
     hg = h * gam
     inv_h = 1.0 / h
     # The iteration matrix from the Jacobian at z's state (J on entry may be stale).
@@ -152,11 +215,14 @@ def ros_step(sid, p, z, h, A, b, c, e, n, m, need_div, K, W, z_new, z_tmp, err, 
             z_new[r] = math.nan
             err[r] = math.inf
         return
-    n_blocks = 1 + m
-    last = N - 1
-    # W[s] is free (the stages use W[0..s-1]): it holds the state permutation symmetry.
+    # Scratch: W[s] (the stages use W[0..s-1]) holds the state permutation symmetry; K[s]
+    # (free until F(z_new)) holds g = grad tr J and the hess_vec output.
     sigma = W[s]
     symmetric = state_swap(z, K[0], J, n, sigma)
+    g = K[s, :n]
+    hv = K[s, n:2 * n] if N >= 2 * n else K[s, :n]   # m = 0: no tangent block needs it
+    if exact and need_div:
+        trace_gradient(sid, z[:n], p, n, g, z_tmp[:n], err[:n], z_new[:n])
     for i in range(s):
         if i > 0:
             for r in range(N):
@@ -171,8 +237,7 @@ def ros_step(sid, p, z, h, A, b, c, e, n, m, need_div, K, W, z_new, z_tmp, err, 
             for j in range(i):
                 acc += A[s + i, j] * W[j, r] * inv_h
             W[i, r] = acc
-        for blk in range(n_blocks):
-            lu_solve(LU, n, piv, W[i], blk * n)
+        lu_solve(LU, n, piv, W[i], 0)
         if symmetric:
             # The stage equation is sigma-invariant only if the stage derivative is too.
             for a in range(n):
@@ -186,8 +251,7 @@ def ros_step(sid, p, z, h, A, b, c, e, n, m, need_div, K, W, z_new, z_tmp, err, 
                     mean = 0.5 * (W[i, a] + W[i, sa])
                     W[i, a] = mean
                     W[i, sa] = mean
-        # The divergence integral: its block of T is zero, so the stage is explicit.
-        W[i, last] *= hg
+        coupled_solve(sid, p, z, n, m, exact, need_div, LU, piv, W[i], hg, g, hv)
     for r in range(N):
         acc = 0.0
         ae = 0.0
@@ -196,15 +260,27 @@ def ros_step(sid, p, z, h, A, b, c, e, n, m, need_div, K, W, z_new, z_tmp, err, 
             ae += e[j] * W[j, r]
         z_new[r] = z[r] + acc
         err[r] = ae
-    # Filtered estimate (I - h gamma T)^-1 err (Shampine 1980; Hairer & Wanner 1996, IV.8,
-    # as in RADAU5): the embedded formula is not L-stable (|R_hat(-inf)| = 0.48), so the raw
-    # difference overstates the error of the stiff, slaved components (a sticking mass's
-    # velocity and its tangent components) by up to h*gamma*|lambda|, although the
-    # L-stable solution damps those components in the next step. The filter leaves the
-    # non-stiff components as they are (factor 1 + O(h gamma |J|)).
-    for blk in range(n_blocks):
-        lu_solve(LU, n, piv, err, blk * n)
-        for r in range(blk * n, blk * n + n):
+    if filtered:
+        # Filtered estimate (I - h gamma T)^-1 err (Shampine 1980; Hairer & Wanner 1996, IV.8,
+        # as in RADAU5): ROS34PW2's embedded formula is not L-stable (|R_hat(-inf)| = 0.48), so
+        # the raw difference overstates the error of the stiff, slaved components (a sticking
+        # mass's velocity and its tangent components) by up to h*gamma*|lambda|, although the
+        # L-stable solution damps those components in the next step. The filter leaves the
+        # non-stiff components as they are (factor 1 + O(h gamma |J|)). Rodas5P's embedded
+        # solution is stiffly accurate (L-stable) itself and needs no filter.
+        lu_solve(LU, n, piv, err, 0)
+        coupled_solve(sid, p, z, n, m, exact, need_div, LU, piv, err, hg, g, hv)
+        for r in range(N):
             err[r] /= hg
+    for q in range(n_dense):
+        row = 2 * s + q
+        for r in range(N):
+            acc = 0.0
+            for j in range(s):
+                acc += A[row, j] * W[j, r]
+            K[2 + q, r] = acc * inv_h
+    if n_dense > 0:
+        for r in range(N):
+            K[1, r] = (z_new[r] - z[r]) * inv_h
     counts[1] += extended_rhs(sid, p, z_new, n, m, need_div, K[s], J)
     counts[0] += 1

@@ -74,8 +74,10 @@ class RosenbrockTableau:
         (I - h gamma T) k_i = h f(y0 + sum_{j<i} alpha_ij k_j) + h T sum_{j<i} gamma_ij k_j,
         y1 = y0 + sum_i b_i k_i,   y1_hat = y0 + sum_i b_hat_i k_i,
 
-    with T = f'(y0) or, for a W-method, any approximation of it. ``alpha`` (s x s, strictly
-    lower) and ``gamma_matrix`` (s x s, lower, diagonal gamma) are the published coefficients.
+    with T = f'(y0) (a Rosenbrock method, ``w_method=False``: its order needs the exact
+    Jacobian) or, for a W-method (``w_method=True``), any approximation of it. ``alpha``
+    (s x s, strictly lower) and ``gamma_matrix`` (s x s, lower, diagonal gamma) are the
+    coefficients; ``from_transformed`` builds them from the transformed ones.
 
     The properties ``A, b, c, e, P`` give the arrays the driver passes to ``ros_step``, in the
     transformed variables u_i = sum_{j<=i} gamma_ij k_j that save the matrix-vector products
@@ -85,9 +87,21 @@ class RosenbrockTableau:
         y1 = y0 + sum_i m_i u_i,
 
     a = alpha Gamma^-1, C = diag(1/gamma) - Gamma^-1, m = Gamma^-T b. Packed as
-    ``A`` = [a; C] ((2s) x s), ``b`` = m (s), ``c`` = (stage nodes alpha_i (s), gamma) (s + 1),
-    ``e`` = (m - m_hat (s), 0) (s + 1: the slot of f(y1) as in the explicit tableaus), and an
-    empty ``P`` (cubic Hermite dense output, of the method's local order for order <= 3).
+    ``A`` = [a; C; H] ((2s + q) x s, H the q rows of the continuous extension, none for
+    Hermite), ``b`` = m (s), ``c`` = (stage nodes alpha_i (s), gamma, 1 if the exact Jacobian
+    is needed else 0, 1 if the error estimate is filtered else 0) (s + 3), ``e`` =
+    (m - m_hat (s), 0) (s + 1: the slot of f(y1) as in the explicit tableaus), and ``P``.
+
+    Dense output: with ``dense`` = H (q x s) the continuous extension is (as in Rodas,
+    Hairer & Wanner 1996, IV.7; Steinebach 2023)
+
+        y(t0 + theta h) = (1 - theta) y0 + theta [y1 + (1 - theta) sum_r theta^(r-1) D_r],
+        D_r = sum_j H_rj u_j,
+
+    which ``dense.dense_component`` evaluates unchanged: the step leaves (y1 - y0)/h in K[1]
+    and D_r/h in K[1 + r], and ``P`` ((q + 2) x (q + 1), rows K[0..q+1]) holds the
+    polynomials theta and theta^r - theta^(r+1). Without ``dense``, ``P`` is empty (cubic
+    Hermite, of the method's local order for order <= 3).
     """
     name: str
     alpha: np.ndarray
@@ -97,6 +111,19 @@ class RosenbrockTableau:
     order: int
     error_order: int
     reference: str
+    w_method: bool = True          # order kept for any T (False: T must be the exact Jacobian)
+    filtered_error: bool = True    # estimate (I - h gamma T)^-1 (y1 - y1_hat) (Shampine 1980)
+    dense: np.ndarray = None       # (q, s) continuous-extension coefficients H in the u variables
+    dense_order: int = 3           # order of the dense output (cubic Hermite: 3)
+
+    @classmethod
+    def from_transformed(cls, name, a, C, gamma, m, m_hat, **kw):
+        """The method from its coefficients in the transformed variables (as implementations
+        print them): Gamma = (diag(1/gamma) - C)^-1, alpha = a Gamma, b = Gamma^T m."""
+        a, C, m, m_hat = (np.asarray(x, dtype=np.float64) for x in (a, C, m, m_hat))
+        G = np.linalg.inv(np.diag(np.full(m.size, 1.0 / gamma)) - np.tril(C, -1))
+        return cls(name=name, alpha=np.tril(a @ G, -1), gamma_matrix=np.tril(G), b_sol=G.T @ m,
+                   b_emb=G.T @ m_hat, **kw)
 
     @property
     def stages(self):
@@ -114,7 +141,8 @@ class RosenbrockTableau:
         gi = self._gamma_inv()
         a = np.tril(self.alpha @ gi, -1)
         cm = np.tril(np.diag(1.0 / np.diag(self.gamma_matrix)) - gi, -1)
-        return np.vstack([a, cm])
+        rows = [a, cm] + ([np.asarray(self.dense, dtype=np.float64)] if self.dense is not None else [])
+        return np.vstack(rows)
 
     @property
     def b(self):
@@ -122,7 +150,8 @@ class RosenbrockTableau:
 
     @property
     def c(self):
-        return np.concatenate([self.alpha.sum(axis=1), [self.gamma]])
+        return np.concatenate([self.alpha.sum(axis=1), [self.gamma, 0.0 if self.w_method else 1.0,
+                                                        1.0 if self.filtered_error else 0.0]])
 
     @property
     def e(self):
@@ -131,7 +160,15 @@ class RosenbrockTableau:
 
     @property
     def P(self):
-        return np.zeros((0, 0))
+        if self.dense is None:
+            return np.zeros((0, 0))
+        q = self.dense.shape[0]
+        P = np.zeros((q + 2, q + 1))
+        P[1, 0] = 1.0                      # (y1 - y0)/h:  theta
+        for r in range(1, q + 1):          # D_r / h:      theta^r - theta^(r+1)
+            P[1 + r, r - 1] = 1.0
+            P[1 + r, r] = -1.0
+        return P
 
 
 # Rang & Angermann (2005), "New Rosenbrock W-methods of order 3 for partial differential
@@ -153,4 +190,52 @@ ROS34PW2 = RosenbrockTableau(
     b_emb=_f([3.7810903145819369e-01, -9.6042292212423178e-02, 0.5, 2.1793326075422950e-01]),
     order=3, error_order=2,
     reference="Rang & Angermann 2005, BIT 45, 761 (ROS34PW2)",
+)
+
+# Steinebach (2023), "Construction of Rosenbrock-Wanner method Rodas5P and numerical benchmarks
+# within the Julia Differential Equations package", BIT Numer. Math. 63:27: 8 stages, order 5
+# with the exact Jacobian (not a W-method), embedded order 4, both stiffly accurate (so
+# L-stable; the error estimate is u_8 and needs no filter), dense output of order 4 from three
+# H rows. Coefficients in the transformed variables, 16 digits, as in the author's
+# implementation in OrdinaryDiffEq.jl (Rodas5PTableau); stages 7 and 8 are evaluated at the
+# previous stage value plus its increment (a_7 = a_6 + e_6, a_8 = a_7 + e_7, m = a_8 + e_8).
+# tests/test_rosenbrock.py checks all 17 order conditions of order 5 on the B-series, the 8 of
+# the embedded method, stiff accuracy, A- and L-stability and the dense output's order.
+_G_RODAS5P = 0.21193756319429014
+_A6_RODAS5P = [-7.502846399306121, 2.561846144803919, -11.627539656261098, -0.18268767659942256,
+               0.030198172008377946]
+RODAS5P = RosenbrockTableau.from_transformed(
+    name="rodas5p",
+    a=_f([[0, 0, 0, 0, 0, 0, 0, 0],
+          [3.0, 0, 0, 0, 0, 0, 0, 0],
+          [2.849394379747939, 0.45842242204463923, 0, 0, 0, 0, 0, 0],
+          [-6.954028509809101, 2.489845061869568, -10.358996098473584, 0, 0, 0, 0, 0],
+          [2.8029986275628964, 0.5072464736228206, -0.3988312541770524, -0.04721187230404641, 0, 0, 0, 0],
+          _A6_RODAS5P + [0, 0, 0],
+          _A6_RODAS5P + [1.0, 0, 0],
+          _A6_RODAS5P + [1.0, 1.0, 0]]),
+    C=_f([[0, 0, 0, 0, 0, 0, 0, 0],
+          [-14.155112264123755, 0, 0, 0, 0, 0, 0, 0],
+          [-17.97296035885952, -2.859693295451294, 0, 0, 0, 0, 0, 0],
+          [147.12150275711716, -1.41221402718213, 71.68940251302358, 0, 0, 0, 0, 0],
+          [165.43517024871676, -0.4592823456491126, 42.90938336958603, -5.961986721573306, 0, 0, 0, 0],
+          [24.854864614690072, -3.0009227002832186, 47.4931110020768, 5.5814197821558125, -0.6610691825249471,
+           0, 0, 0],
+          [30.91273214028599, -3.1208243349937974, 77.79954646070892, 34.28646028294783, -19.097331116725623,
+           -28.087943162872662, 0, 0],
+          [37.80277123390563, -3.2571969029072276, 112.26918849496327, 66.9347231244047, -40.06618937091002,
+           -54.66780262877968, -9.48861652309627, 0]]),
+    gamma=_G_RODAS5P,
+    m=_f(_A6_RODAS5P + [1.0, 1.0, 1.0]),
+    m_hat=_f(_A6_RODAS5P + [1.0, 1.0, 0.0]),
+    dense=_f([[25.948786856663858, -2.5579724845846235, 10.433815404888879, -2.3679251022685204,
+               0.524948541321073, 1.1241088310450404, 0.4272876194431874, -0.17202221070155493],
+              [-9.91568850695171, -0.9689944594115154, 3.0438037242978453, -24.495224566215796,
+               20.176138334709044, 15.98066361424651, -6.789040303419874, -6.710236069923372],
+              [11.419903575922262, 2.8879645146136994, 72.92137995996029, 80.12511834622643,
+               -52.072871366152654, -59.78993625266729, -0.15582684282751913, 4.883087185713722]]),
+    dense_order=4,
+    order=5, error_order=4,
+    w_method=False, filtered_error=False,
+    reference="Steinebach 2023, BIT Numer. Math. 63:27 (Rodas5P)",
 )

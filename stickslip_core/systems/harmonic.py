@@ -25,3 +25,10 @@ def jac(x, p, J):
     J[0, 1] = 1.0
     J[1, 0] = -p[OMEGA] ** 2
     J[1, 1] = 0.0
+
+
+@nb.njit(cache=True)
+def hess_vec(x, p, v, u, out):
+    """out = (d/dx [J(x) v]) u = 0: the field is linear."""
+    out[0] = 0.0
+    out[1] = 0.0

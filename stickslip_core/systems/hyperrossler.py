@@ -38,3 +38,12 @@ def jac(x, p, J):
     J[2, 2] = x[0]
     J[3, 2] = -p[C]
     J[3, 3] = p[D]
+
+
+@nb.njit(cache=True)
+def hess_vec(x, p, v, u, out):
+    """out = (d/dx [J(x) v]) u: the one bilinear term x z."""
+    out[0] = 0.0
+    out[1] = 0.0
+    out[2] = v[0] * u[2] + v[2] * u[0]
+    out[3] = 0.0

@@ -1,9 +1,11 @@
-"""Dispatch from an integer system id to the system's compiled RHS and Jacobian.
+"""Dispatch from an integer system id to the system's compiled RHS, Jacobian and Hessian
+directional derivative.
 
 The integrators receive the id as a plain integer and call ``rhs(sid, ...)``: a jitted
 function passed as an argument, or a jitclass, would make numba miss its on-disk cache in
 every new process, so the selection is a branch on a compile-time table instead.
-Adding a system means adding one branch to each function here and one registry entry.
+Adding a system means adding one branch to each function here (rhs, jac, hess_vec) and one
+registry entry.
 """
 import numba as nb
 
@@ -38,6 +40,20 @@ def jac(sid, x, p, J):
         harmonic.jac(x, p, J)
     else:
         hyperrossler.jac(x, p, J)
+
+
+@nb.njit(cache=True)
+def hess_vec(sid, x, p, v, u, out):
+    """out[:] = (d/dx [J(x) v]) u = sum_jk d2f/dx_j dx_k v_j u_k, analytic: the Hessian
+    coupling of the variational equation, the off-diagonal block of the extended Jacobian."""
+    if sid == STICKSLIP:
+        stickslip.hess_vec(x, p, v, u, out)
+    elif sid == LORENZ:
+        lorenz.hess_vec(x, p, v, u, out)
+    elif sid == HARMONIC:
+        harmonic.hess_vec(x, p, v, u, out)
+    else:
+        hyperrossler.hess_vec(x, p, v, u, out)
 
 
 @nb.njit(cache=True)

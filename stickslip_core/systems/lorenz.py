@@ -35,3 +35,11 @@ def jac(x, p, J):
     J[2, 0] = x[1]
     J[2, 1] = x[0]
     J[2, 2] = -p[B]
+
+
+@nb.njit(cache=True)
+def hess_vec(x, p, v, u, out):
+    """out = (d/dx [J(x) v]) u: the constant bilinear terms -x z and x y."""
+    out[0] = 0.0
+    out[1] = -(v[0] * u[2] + v[2] * u[0])
+    out[2] = v[0] * u[1] + v[1] * u[0]

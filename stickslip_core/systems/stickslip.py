@@ -46,6 +46,22 @@ def friction_slope(w, eps, gamma):
     return _TWO_OVER_PI * (eps / ((1.0 + (eps * w) ** 2) * d) - math.atan(eps * w) * gamma * sgn / (d * d))
 
 
+@nb.njit(cache=True, inline="always")
+def friction_curvature(w, eps, gamma):
+    """f''(w) = (2/pi) [A''/d - 2 A' gamma sgn(w) / d^2 + 2 A gamma^2 / d^3] with A = arctan(eps w),
+    A' = eps / (1+eps^2 w^2), A'' = -2 eps^3 w / (1+eps^2 w^2)^2, d = 1 + gamma |w|.
+
+    d has a kink at w = 0 (d'' = 2 gamma delta(w)), but it multiplies A(0) = 0, so f'' has no
+    delta there; it jumps by -8 eps gamma / pi across w = 0 (f is C^2, not C^3), and takes the
+    mean of the two sides at w = 0 exactly (sgn 0 = 0)."""
+    d = 1.0 + gamma * abs(w)
+    sgn = 1.0 if w > 0.0 else (-1.0 if w < 0.0 else 0.0)
+    ew = eps * w
+    q = 1.0 + ew * ew
+    return 2.0 * _TWO_OVER_PI * (-eps * eps * ew / (q * q * d) - eps * gamma * sgn / (q * d * d)
+                                 + math.atan(ew) * gamma * gamma / (d * d * d))
+
+
 @nb.njit(cache=True)
 def rhs(x, p, out):
     y1, v1, y2, v2 = x[0], x[1], x[2], x[3]
@@ -74,6 +90,19 @@ def jac(x, p, J):
     J[3, 1] = p[ALPHA0] / p[XI2]
     J[3, 2] = (-k - 3.0 * p[BETA2] * y2 * y2) / p[XI2]
     J[3, 3] = (-p[BETA] * friction_slope(v2 - p[V0], p[EPS], p[GAMMA]) - p[ALPHA0] - p[ALPHA2]) / p[XI2]
+
+
+@nb.njit(cache=True)
+def hess_vec(x, p, v, u, out):
+    """out = (d/dx [J(x) v]) u, i.e. out_i = sum_jk d2f_i/dx_j dx_k v_j u_k: the friction's
+    curvature f''(w_i) on the velocity components and the cubic spring's -6 beta2 y_i on the
+    positions; every other second derivative of Eq. (7) is zero."""
+    out[0] = 0.0
+    out[2] = 0.0
+    out[1] = (-friction_curvature(x[1] - p[V0], p[EPS], p[GAMMA]) * v[1] * u[1]
+              - 6.0 * p[BETA2] * x[0] * v[0] * u[0]) / p[XI1]
+    out[3] = (-p[BETA] * friction_curvature(x[3] - p[V0], p[EPS], p[GAMMA]) * v[3] * u[3]
+              - 6.0 * p[BETA2] * x[2] * v[2] * u[2]) / p[XI2]
 
 
 @nb.njit(cache=True)
