@@ -77,7 +77,11 @@ def resolve_method(system, params, settings):
         # 5.7 s against DP5's 2.2 s, with 1e-2..1e-1 of DP5's errors in lambda3, lambda4).
         # Non-stiff points (Fig. 9's default, rate 637; Lorenz) run DP5, whose steps there
         # are set by accuracy, not stability.
-        stiff = (stiffness_ratio(system, params) > 2000.0 and params.get("gamma", 0.0) >= 0.2
+        # Above a contraction rate of 5e4 (eps >~ 1e4 for these families) DP5's steps grow like
+        # eps whatever gamma: Fig. 28 at gamma = 0.15, eps = 1e5 took 9.3e6 DP5 steps for 20 time
+        # units against 6.4e3 Rodas5P steps (84 s against 0.26 s; tests/test_hard_cases.py).
+        rate = stiffness_ratio(system, params)
+        stiff = ((rate > 5e4 or (rate > 2000.0 and params.get("gamma", 0.0) >= 0.2))
                  and settings.exponents <= system.dim - system.n_contacts)
         return "rodas5p" if (stiff and "rodas5p" in METHODS) else "dp5"
     if name not in METHODS:

@@ -31,7 +31,10 @@ class Regime:
 
 def period_tolerance(points, settings):
     span = float(np.max(np.ptp(points, axis=0))) if len(points) else 0.0
-    return max(1e-6, 1e4 * settings.rtol) * max(1.0, span)
+    # Section points of a cycle repeat to about 100-1000 rtol (global error, located crossings);
+    # capped at 1e-3 of the span so that a torus at loose rtol is not read as a long cycle
+    # (at 1e-2 the Fig. 11 torus passed for period 46).
+    return min(1e-3, max(1e-6, 1e3 * settings.rtol)) * max(1.0, span)
 
 
 def find_period(points, settings, tol=None):
