@@ -1,6 +1,6 @@
 """Atlas files: round trip against the point kernel, CF metadata and provenance, the merge's
 tiling checks and bounded memory, the query helpers, `stickslip info`, and the examples of
-docs/querying.md."""
+README.md ("Querying an atlas")."""
 import json
 import re
 import shlex
@@ -248,8 +248,10 @@ def test_follow_atlas_summary_counts_per_branch(tmp_path):
 
 
 def test_docs_querying_examples_run(tiny, tmp_path, monkeypatch, capsys):
-    """docs/querying.md: its `stickslip` commands and its Python blocks, in order, as written."""
-    text = (ROOT / "docs" / "querying.md").read_text()
+    """README.md's "Querying an atlas": its `stickslip` commands and Python blocks, in order, as written."""
+    readme = (ROOT / "README.md").read_text()
+    text = readme[readme.index("## Querying an atlas"):]
+    text = text[:text.find("\n## ", 1)] if "\n## " in text[1:] else text
     assert 'ds.lambda_max.sel(xi2=1.2, gamma=0.3, method="nearest")' in text
     monkeypatch.chdir(tmp_path)
     blocks = re.findall(r"```(sh|python)\n(.*?)```", text, re.S)
@@ -264,7 +266,7 @@ def test_docs_querying_examples_run(tiny, tmp_path, monkeypatch, capsys):
     namespace = {}
     for kind, code in blocks:
         if kind == "python":
-            exec(compile(code, "docs/querying.md", "exec"), namespace)
+            exec(compile(code, "README.md", "exec"), namespace)
     out = capsys.readouterr().out
     assert "chaotic points" in out and "points not ok" in out
     assert int(namespace["chaotic"].sum()) > 0            # the example has a non-empty chaotic subset
