@@ -37,6 +37,7 @@ from stickslip_core.sections import Section
 from stickslip_core.settings import Settings
 from stickslip_core.systems import REGISTRY, get_system
 from stickslip_core.systems import kernels as sysk
+from stickslip_core.integrators.control import pi_factor
 from stickslip_core.integrators.variational import tangent_rhs
 
 # Renormalisation interval of the peers' single tangent vector, in time units. With one vector
@@ -59,9 +60,9 @@ class OurMethod:
     def __init__(self, name, kind, order, exact=False):
         self.name, self.kind, self.order, self.exact = name, kind, order, exact
 
-    def settings(self, value, T, m, section, transient=0.0):
+    def settings(self, value, T, m, section, transient=0.0, max_wall=0.0):
         kw = dict(method=self.name, transient=transient, time=T, exponents=m, section=section,
-                  n_history=2, n_batches=2, max_steps=MAX_STEPS, max_poincare=MAX_POINCARE)
+                  n_history=4, n_batches=2, max_steps=MAX_STEPS, max_poincare=MAX_POINCARE, max_wall=max_wall)
         if self.kind == "h":
             kw.update(h=value, rtol=1e-8, atol=1e-10)
         else:
@@ -105,13 +106,14 @@ def knob_ladder(method, system_name, params, quick=False):
         ladder = [10.0 ** -k for k in range(4, 12)]            # 1e-4 .. 1e-11
     else:
         ladder = [10.0 ** -k for k in range(3, 10)]            # 1e-3 .. 1e-9
-    return ladder[1::3] if quick else ladder
+    return ladder[1:5:3] if quick else ladder
 
 
-def run_ours(method, system_name, params, x0, T, m, section, value, transient=0.0):
-    """One run of ours; returns a dict (lambda1 nan when m = 0)."""
+def run_ours(method, system_name, params, x0, T, m, section, value, transient=0.0, max_wall=0.0):
+    """One run of ours; returns a dict (lambda1 nan when m = 0). ``max_wall`` > 0 stops it
+    after that many seconds (checked at every quarter of the horizon; status ``max_wall``)."""
     system = "stickslip_exact" if method.exact else system_name
-    s = method.settings(value, T, m, section, transient)
+    s = method.settings(value, T, m, section, transient, max_wall)
     run = run_orbit(system, params, x0, s)
     lam = float(exponents_from_run(run).values[0]) if m > 0 else float("nan")
     return dict(lambda1=lam, x_final=run.x_final.copy(), poincare=run.poincare[:, 1:].copy(),
@@ -123,96 +125,192 @@ def run_ours(method, system_name, params, x0, T, m, section, value, transient=0.
 # ---------------------------------------------------------------------------------------------
 # Timing
 
-def timed(fn, repeats=3, repeat_below=2.0):
-    """Run ``fn()`` ``repeats`` times (once if the first run takes >= ``repeat_below`` s);
-    returns (result of the last run, median wall s, median CPU s of this process, runs)."""
+def timed(fn, repeats=3, repeat_below=2.0, min_total=0.2, max_repeats=25):
+    """Run ``fn()`` at least ``repeats`` times, and more (up to ``max_repeats``) until the runs
+    add up to ``min_total`` CPU seconds, so that a run of a few milliseconds is timed as often
+    as it takes to beat the noise of a shared machine; once only if the first run takes
+    ``repeat_below`` s or more. Returns (result of the last run, median wall s, median CPU s
+    of this process, number of runs)."""
     walls, cpus, res = [], [], None
-    for k in range(max(1, repeats)):
+    while True:
         c0, t0 = time.process_time(), time.perf_counter()
         res = fn()
         walls.append(time.perf_counter() - t0)
         cpus.append(time.process_time() - c0)
-        if k == 0 and walls[0] >= repeat_below:
+        if cpus[0] >= repeat_below or len(cpus) >= max_repeats:
+            break
+        if len(cpus) >= max(1, repeats) and sum(cpus) >= min_total:
             break
     return res, statistics.median(walls), statistics.median(cpus), len(walls)
+
+
+def timed_ladder(values, fn, repeats=3, min_total=0.2, repeat_below=2.0, stop=None, max_per_pass=8):
+    """Time ``fn(v)`` for each value of a ladder in ``repeats`` interleaved passes (so that a
+    burst of load from other processes hits different runs in different passes, not every
+    repeat of one run): pass 1 runs each value once, in order, and stops early where
+    ``stop(result, cpu)`` says so (tighter values cost more); each further pass runs every
+    value again, as often as it takes for all its runs to add up to ``min_total`` CPU s (at
+    most ``max_per_pass`` a pass); a value whose first run took ``repeat_below`` s or more is
+    not repeated. Returns a list of (value, result, median wall s, median CPU s, runs)."""
+    walls, cpus, results, order = {}, {}, {}, []
+    for i, v in enumerate(values):
+        c0, t0 = time.process_time(), time.perf_counter()
+        results[i] = fn(v)
+        walls[i], cpus[i] = [time.perf_counter() - t0], [time.process_time() - c0]
+        order.append(i)
+        if stop is not None and stop(results[i], cpus[i][0]):
+            break
+    for _ in range(max(repeats, 1) - 1):
+        for i in order:
+            first = cpus[i][0]
+            if first >= repeat_below:
+                continue
+            k = min(max_per_pass, max(1, math.ceil(min_total / max(repeats, 1) / max(first, 1e-6))))
+            for _ in range(k):
+                c0, t0 = time.process_time(), time.perf_counter()
+                fn(values[i])
+                walls[i].append(time.perf_counter() - t0)
+                cpus[i].append(time.process_time() - c0)
+    return [(values[i], results[i], statistics.median(walls[i]), statistics.median(cpus[i]), len(cpus[i]))
+            for i in order]
 
 
 # ---------------------------------------------------------------------------------------------
 # Bare kernel costs
 
 @nb.njit(cache=True)
-def _bare_rhs(sid, x, p, N):
-    n = x.size
+def _bare_rhs(sid, X, p, N):
+    """N evaluations of f over the rows of X in turn (independent evaluations: the throughput
+    cost, the least an integrator can pay for them)."""
+    k, n = X.shape
     out = np.empty(n)
-    y = x.copy()
     s = 0.0
-    for _ in range(N):
-        sysk.rhs(sid, y, p, out)
-        y[0] += 1e-300 * out[0]      # a data dependence, so the loop cannot be hoisted
+    for it in range(N):
+        sysk.rhs(sid, X[it % k], p, out)
         s += out[n - 1]
     return s
 
 
 @nb.njit(cache=True)
-def _bare_jac(sid, x, p, N):
-    n = x.size
+def _bare_jac(sid, X, p, N):
+    k, n = X.shape
     J = np.empty((n, n))
-    y = x.copy()
     s = 0.0
-    for _ in range(N):
-        sysk.jac(sid, y, p, J)
-        y[0] += 1e-300 * J[n - 1, 0]
+    for it in range(N):
+        sysk.jac(sid, X[it % k], p, J)
         s += J[n - 1, n - 1]
     return s
 
 
 @nb.njit(cache=True)
-def _bare_stage(sid, x, p, m, N):
-    """N evaluations of what one stage of the extended system needs: f(x), J(x), J v_k for the
-    m tangent vectors and tr J."""
-    n = x.size
-    z = np.zeros(n * (1 + m) + 1)
-    z[:n] = x
-    for k in range(m):
-        z[n + k * n + k % n] = 1.0
-    out = np.empty(z.size)
+def _bare_stage(sid, X, p, m, N):
+    """N evaluations of what one stage of the extended system needs: f(x), and for m > 0 also
+    J(x), the products J v_k of the m tangent vectors and tr J (for m = 0 the driver evaluates
+    f alone), over the rows of X in turn."""
+    k, n = X.shape
+    f = np.empty(n)
     J = np.empty((n, n))
+    V = np.zeros((max(m, 1), n))
+    W = np.empty((max(m, 1), n))
+    for q in range(m):
+        V[q, q % n] = 1.0
     s = 0.0
-    for _ in range(N):
-        sysk.rhs(sid, z[:n], p, out[:n])
-        sysk.jac(sid, z[:n], p, J)
-        tangent_rhs(J, z, n, m, out)
-        tr = 0.0
-        for i in range(n):
-            tr += J[i, i]
-        z[0] += 1e-300 * (out[0] + tr)
-        s += out[z.size - 2]
+    for it in range(N):
+        x = X[it % k]
+        sysk.rhs(sid, x, p, f)
+        s += f[n - 1]
+        if m > 0:
+            sysk.jac(sid, x, p, J)
+            for q in range(m):
+                for i in range(n):
+                    acc = 0.0
+                    for j in range(n):
+                        acc += J[i, j] * V[q, j]
+                    W[q, i] = acc
+            tr = 0.0
+            for i in range(n):
+                tr += J[i, i]
+            s += W[m - 1, n - 1] + tr
     return s
 
 
-def bare_costs(system_name, params=None, x=None, m_list=(0, 1, 4), N=2_000_000, repeats=5):
-    """Nanoseconds per RHS, per Jacobian and per extended stage (RHS + Jacobian + m tangent
-    products + trace) of ``system_name``, the best of ``repeats`` tight loops (the minimum is the
-    cost without interference from other processes)."""
+@nb.njit(cache=True)
+def _bare_stage_chain(sid, X, p, m, N):
+    """``_bare_stage`` with each evaluation's input depending on the previous one's output (by
+    1e-300 times it): the latency-bound cost, as in an integrator, whose stages each need the
+    one before."""
+    k, n = X.shape
+    y = np.empty(n)
+    f = np.empty(n)
+    J = np.empty((n, n))
+    V = np.zeros((max(m, 1), n))
+    W = np.empty((max(m, 1), n))
+    for q in range(m):
+        V[q, q % n] = 1.0
+    carry = 0.0
+    for it in range(N):
+        x = X[it % k]
+        for i in range(n):
+            y[i] = x[i]
+        y[0] += 1e-300 * carry
+        sysk.rhs(sid, y, p, f)
+        carry = f[n - 1]
+        if m > 0:
+            sysk.jac(sid, y, p, J)
+            for q in range(m):
+                for i in range(n):
+                    acc = 0.0
+                    for j in range(n):
+                        acc += J[i, j] * V[q, j]
+                    W[q, i] = acc
+            tr = 0.0
+            for i in range(n):
+                tr += J[i, i]
+            carry += W[m - 1, n - 1] + tr
+    return carry
+
+
+def sample_states(system_name, params=None, x0=None, k=64, T=20.0):
+    """k states along the orbit from x0 (the kernels' cost can depend on where they are
+    evaluated: arctan of a large or of a small argument)."""
+    sysm = get_system(system_name)
+    s = Settings(method="dp5", transient=0.0, time=T / k, exponents=0, n_history=2, n_batches=2,
+                 rtol=1e-6, atol=1e-8)
+    X = []
+    x = sysm.initial_state(x0)
+    for _ in range(k):
+        x = run_orbit(system_name, params, x, s).x_final
+        X.append(x.copy())
+    return np.ascontiguousarray(np.array(X))
+
+
+def bare_costs(system_name, params=None, m_list=(0, 1, 4), N=2_000_000, repeats=5, x0=None):
+    """Nanoseconds per RHS, per Jacobian and per extended stage (RHS, and for m > 0 also the
+    Jacobian, m tangent products and the trace) of ``system_name``, evaluated in turn at 64
+    states along its orbit, independent (``stage_m{m}_ns``: throughput) and chained
+    (``stage_chain_m{m}_ns``: each input depends on the previous output, as in a step); CPU
+    time, the best of ``repeats`` tight loops (the minimum is the
+    cost with the least interference from other processes)."""
     sysm = get_system(system_name)
     p = sysm.param_vector(sysm.params(params))
-    x = sysm.initial_state(x)
-    _bare_rhs(sysm.sid, x, p, 10), _bare_jac(sysm.sid, x, p, 10)
+    X = sample_states(system_name, params, x0)
+    _bare_rhs(sysm.sid, X, p, 10), _bare_jac(sysm.sid, X, p, 10)
 
     def best(fn, *a):
         ts = []
         for _ in range(repeats):
-            t0 = time.perf_counter()
+            t0 = time.process_time()
             fn(*a)
-            ts.append(time.perf_counter() - t0)
+            ts.append(time.process_time() - t0)
         return min(ts) / N * 1e9
 
-    out = dict(rhs_ns=best(_bare_rhs, sysm.sid, x, p, N), jac_ns=best(_bare_jac, sysm.sid, x, p, N))
+    out = dict(rhs_ns=best(_bare_rhs, sysm.sid, X, p, N), jac_ns=best(_bare_jac, sysm.sid, X, p, N))
     for m in m_list:
         if m > sysm.dim:
             continue
-        _bare_stage(sysm.sid, x, p, m, 10)
-        out[f"stage_m{m}_ns"] = best(_bare_stage, sysm.sid, x, p, m, N)
+        _bare_stage(sysm.sid, X, p, m, 10), _bare_stage_chain(sysm.sid, X, p, m, 10)
+        out[f"stage_m{m}_ns"] = best(_bare_stage, sysm.sid, X, p, m, N)
+        out[f"stage_chain_m{m}_ns"] = best(_bare_stage_chain, sysm.sid, X, p, m, N)
     return out
 
 
@@ -333,8 +431,10 @@ def run_scipy(system_name, params, x0, T, m, section, method, rtol, atol, budget
 def _symbolic_rhs(system_name):
     """The system's equations as SymEngine expressions for JiTCODE, with the parameters as
     control parameters (one compiled module serves every parameter set). |w| is written
-    sqrt(w^2): SymEngine cannot differentiate abs(); the values agree and the derivative
-    w / sqrt(w^2) = sgn(w) is undefined only at w = 0 exactly, which no benchmark case hits."""
+    sqrt(w^2 + 1e-300): SymEngine cannot differentiate abs(), and sqrt(w^2) alone has the
+    derivative 0/0 at w = 0 exactly (Fig. 27 starts there: y2dot = v0); with 1e-300 the value
+    differs from |w| by at most 1e-150 and the derivative is w / |w| = sgn(w), 0 at w = 0, as in
+    ``systems.stickslip.friction_slope``."""
     import symengine as se
     from jitcode import y
     sysm = get_system(system_name)
@@ -343,7 +443,7 @@ def _symbolic_rhs(system_name):
         f = [P["sigma"] * (y(1) - y(0)), P["r"] * y(0) - y(1) - y(0) * y(2), y(0) * y(1) - P["b"] * y(2)]
     elif system_name == "stickslip":
         def fr(w):
-            return 2 / se.pi * se.atan(P["eps"] * w) / (1 + P["gamma"] * se.sqrt(w ** 2))
+            return 2 / se.pi * se.atan(P["eps"] * w) / (1 + P["gamma"] * se.sqrt(w ** 2 + se.Float(1e-300)))
         w1, w2 = y(1) - P["v0"], y(3) - P["v0"]
         k = 1 + P["beta1"]
         c = P["alpha0"] * (y(1) - y(3))
@@ -392,41 +492,56 @@ class Jitcode:
         dict like ``run_ours`` (no Poincare points: jitcode has no event location)."""
         import warnings
         from jitcode import jitcode
+        from jitcode.integrator_tools import empty_integrator
         sysm = get_system(self.system_name)
         n, m = sysm.dim, self.m
         ode = self.ode
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            ode.set_integrator(integrator, rtol=rtol, atol=atol)
+            # A fresh integrator without the previous run's state (jitcode_lyap would restore it
+            # with new random tangent vectors appended); the base class's set_integrator, because
+            # jitcode_lyap's passes ``interpolate`` into ``nsteps`` (jitcode 1.7.3).
+            ode.integrator = empty_integrator()
+            jitcode.set_integrator(ode, integrator, nsteps=10 ** 9, interpolate=False, rtol=rtol, atol=atol)
+            # Hairer's stiffness test (IWORK(4) = NSTIFF) aborts dopri5 on the sticking cases
+            # ("problem is probably stiff"); NSTIFF < 0 switches it off so the run completes.
+            # SciPy rebuilds IWORK at every restart (jitcode restarts at every renormalisation),
+            # so the setting goes into its reset, which also collects the evaluation counter
+            # IWORK(17) of the finished interval.
+            counted = [0]
+            dop = getattr(ode.integrator, "_integrator", None)
+            if dop is not None and hasattr(dop, "reset"):
+                plain_reset = dop.reset
+
+                def reset(n_, has_jac, dop=dop, plain_reset=plain_reset):
+                    if getattr(dop, "iwork", None) is not None and len(dop.iwork) > 16:
+                        counted[0] += int(dop.iwork[16])
+                    plain_reset(n_, has_jac)
+                    dop.iwork[3] = -1
+                dop.reset = reset
             ode.set_parameters(*sysm.param_vector(sysm.params(params)))
             z0 = np.concatenate([sysm.initial_state(x0), initial_frame(n, m).T.ravel()])
             jitcode.set_initial_value(ode, z0, 0.0)     # our start frame, not a random one
-            logs, t, nfev, status, message = np.zeros(m), 0.0, 0, "ok", ""
+            logs, t, status, message = np.zeros(m), 0.0, "ok", ""
             start = time.perf_counter()
             try:
                 while t < T:
                     t1 = min(T, t + dt_renorm)
                     x, lyaps, _ = ode.integrate(t1)
                     logs += np.asarray(lyaps) * (t1 - t)
-                    nfev += int(_dopri_nfev(ode))
                     t = t1
                     if time.perf_counter() - start > budget_s:
                         status, message = "budget", f"stopped after {budget_s:g} s at t={t:.4g}"
                         break
             except Exception as exc:  # noqa: BLE001
                 status, message = "failed", f"{type(exc).__name__}: {exc}"[:200]
+            if dop is not None and hasattr(dop, "reset"):
+                counted[0] += int(dop.iwork[16])     # zero unless the last interval failed
+                dop.reset = plain_reset
         lam = float(np.max(logs) / T) if status == "ok" else float("nan")
         return dict(lambda1=lam, x_final=np.array(ode.y[:n]), poincare=np.zeros((0, n)), poincare_t=np.zeros(0),
-                    n_steps=-1, n_rejected=-1, n_rhs=nfev if nfev > 0 else -1, n_jac=-1, status=status,
+                    n_steps=-1, n_rejected=-1, n_rhs=counted[0] if counted[0] > 0 else -1, n_jac=-1, status=status,
                     message=message, t_end=t, method=f"jitcode_{integrator}")
-
-
-def _dopri_nfev(ode):
-    """RHS evaluations of SciPy's dopri5/dop853 in the last call (IWORK(17)), or -1."""
-    try:
-        return int(ode.integrator._integrator.iwork[16])
-    except (AttributeError, IndexError, TypeError):
-        return -1
 
 
 # ---------------------------------------------------------------------------------------------
@@ -476,21 +591,38 @@ def cost_at_error(errors, costs, target):
 
 def error_range(errors, floor=0.0):
     e = np.asarray(errors, float)
-    e = e[np.isfinite(e) & (e > max(floor, 0.0))]
+    e = e[np.isfinite(e) & (e >= max(floor, 0.0))]
     return (float(e.min()), float(e.max())) if e.size else (float("nan"), float("nan"))
 
 
+def cost_to_reach(errors, costs, target):
+    """The cheapest run with error <= target (no interpolation); nan if none."""
+    e, c = np.asarray(errors, float), np.asarray(costs, float)
+    ok = np.isfinite(e) & np.isfinite(c) & (e <= target * (1 + 1e-12))
+    return float(c[ok].min()) if ok.any() else float("nan")
+
+
 def ratio_at_matched_error(ours, peer, floor=0.0, n=9):
-    """Cost ratio peer / ours at the same error, on a log grid over the overlap of the two
-    ladders' error ranges above ``floor``. ``ours`` and ``peer`` are (errors, costs).
-    Returns dict(geo=ratio at the overlap's geometric middle, lo, hi = smallest and largest
-    ratio over the grid, e_lo, e_hi = the overlap) or nans when the ranges do not overlap."""
-    a = error_range(ours[0], floor)
-    b = error_range(peer[0], floor)
+    """Cost ratio peer / ours at the same error. ``ours`` and ``peer`` are (errors, costs);
+    errors below ``floor`` (the reference's own uncertainty) are taken as ``floor``.
+
+    On a log grid over the overlap of the two ladders' Pareto-front error ranges the costs are
+    interpolated in log-log (``cost_at_error``); returns dict(geo = the ratio at the overlap's
+    geometric middle, lo, hi = smallest and largest ratio on the grid, e_lo, e_hi = the
+    overlap, kind = "interp"). Where the ranges do not overlap, the ratio of the cheapest runs
+    that reach the larger of the two smallest errors (kind = "step", geo = lo = hi)."""
+    oe = np.maximum(np.asarray(ours[0], float), floor)
+    pe = np.maximum(np.asarray(peer[0], float), floor)
+    ours, peer = (oe, ours[1]), (pe, peer[1])
+    a = error_range(oe[pareto(*ours)], floor)
+    b = error_range(pe[pareto(*peer)], floor)
     lo, hi = max(a[0], b[0]), min(a[1], b[1])
-    nan = dict(geo=float("nan"), lo=float("nan"), hi=float("nan"), e_lo=lo, e_hi=hi)
-    if not (lo > 0 and hi >= lo):
+    nan = dict(geo=float("nan"), lo=float("nan"), hi=float("nan"), e_lo=lo, e_hi=hi, kind="none")
+    if not (lo > 0 and math.isfinite(lo)):
         return nan
+    if not hi >= lo:
+        g = cost_to_reach(*peer, lo) / cost_to_reach(*ours, lo)
+        return dict(geo=g, lo=g, hi=g, e_lo=lo, e_hi=lo, kind="step")
     grid = np.geomspace(lo, hi, n) if hi > lo else np.array([lo])
     r = []
     for e in grid:
@@ -501,14 +633,284 @@ def ratio_at_matched_error(ours, peer, floor=0.0, n=9):
         return nan
     mid = math.sqrt(lo * hi)
     g = cost_at_error(*peer, mid) / cost_at_error(*ours, mid)
-    return dict(geo=g, lo=min(r), hi=max(r), e_lo=lo, e_hi=hi)
+    return dict(geo=g, lo=min(r), hi=max(r), e_lo=lo, e_hi=hi, kind="interp")
 
 
 def fmt(v, spec=".3g"):
-    """A number for a table: nan as '-'."""
+    """A number for a table: nan as '-', booleans as yes/no."""
+    if isinstance(v, (bool, np.bool_)):
+        return "yes" if v else "no"
+    if v in ("True", "False"):
+        return "yes" if v == "True" else "no"
     try:
         if v is None or (isinstance(v, float) and not math.isfinite(v)):
             return "-"
     except TypeError:
         return str(v)
     return format(v, spec) if isinstance(v, (int, float, np.floating, np.integer)) else str(v)
+
+
+# ---------------------------------------------------------------------------------------------
+# The arithmetic of an explicit RK step without its evaluations
+
+@nb.njit(cache=True)
+def _rk_arith(A, b, e, N, n_ctl, reps):
+    """What ``erk_step`` and the driver do per step besides evaluating F: the stage sums
+    z + h sum_j a_ij K_j, the solution and error sums, the error norm and the copy of the
+    accepted state; N the extended size, repeated ``reps`` times."""
+    s = b.size
+    K = np.ones((s + 1, N)) * 1e-3
+    z = np.ones(N)
+    z_tmp = np.empty(N)
+    z_new = np.empty(N)
+    err = np.empty(N)
+    h = 1e-3
+    tot = 0.0
+    for _ in range(reps):
+        for i in range(1, s):
+            for r in range(N):
+                acc = 0.0
+                for j in range(i):
+                    acc += A[i, j] * K[j, r]
+                z_tmp[r] = z[r] + h * acc
+            K[i, 0] += 1e-300 * z_tmp[N - 1]
+        for r in range(N):
+            acc = 0.0
+            for j in range(s):
+                acc += b[j] * K[j, r]
+            z_new[r] = z[r] + h * acc
+        for r in range(N):
+            acc = 0.0
+            for j in range(s + 1):
+                acc += e[j] * K[j, r]
+            err[r] = h * acc
+        q = 0.0
+        for i in range(n_ctl):
+            sc = 1e-10 + 1e-8 * max(abs(z[i]), abs(z_new[i]))
+            q += (err[i] / sc) ** 2
+        tot += math.sqrt(q / n_ctl)
+        for r in range(N):
+            z[r] = z_new[r] * (1.0 - 1e-300 * tot)
+            K[0, r] = K[s, r]
+    return tot
+
+
+@nb.njit(cache=True)
+def _rk_arith_vec(A, b, e, N, n_ctl, reps):
+    """``_rk_arith`` with the stage sums ordered stage-outer, component-inner (contiguous
+    rows of K, which the compiler vectorises): the same result, a what-if for the driver."""
+    s = b.size
+    K = np.ones((s + 1, N)) * 1e-3
+    z = np.ones(N)
+    z_tmp = np.empty(N)
+    z_new = np.empty(N)
+    err = np.empty(N)
+    h = 1e-3
+    tot = 0.0
+    for _ in range(reps):
+        for i in range(1, s):
+            for r in range(N):
+                z_tmp[r] = z[r]
+            for j in range(i):
+                cij = h * A[i, j]
+                for r in range(N):
+                    z_tmp[r] += cij * K[j, r]
+            K[i, 0] += 1e-300 * z_tmp[N - 1]
+        for r in range(N):
+            z_new[r] = z[r]
+            err[r] = 0.0
+        for j in range(s):
+            bj = h * b[j]
+            for r in range(N):
+                z_new[r] += bj * K[j, r]
+        for j in range(s + 1):
+            ej = h * e[j]
+            for r in range(N):
+                err[r] += ej * K[j, r]
+        q = 0.0
+        for i in range(n_ctl):
+            sc = 1e-10 + 1e-8 * max(abs(z[i]), abs(z_new[i]))
+            q += (err[i] / sc) ** 2
+        tot += math.sqrt(q / n_ctl)
+        for r in range(N):
+            z[r] = z_new[r] * (1.0 - 1e-300 * tot)
+            K[0, r] = K[s, r]
+    return tot
+
+
+def rk_arith_ns(n, m, tableau=None, reps=1_000_000, repeats=5, vectorised=False):
+    """Nanoseconds of the RK arithmetic of one step (``_rk_arith``, or ``_rk_arith_vec`` with
+    ``vectorised``) for state size n with m tangent vectors (extended size n (1 + m) + 1, all
+    but tau in the error norm)."""
+    from stickslip_core.integrators.tableaus import DP5
+    t = tableau or DP5
+    A, b, e = np.ascontiguousarray(t.A), np.ascontiguousarray(t.b), np.ascontiguousarray(t.e)
+    N = n * (1 + m) + 1
+    fn = _rk_arith_vec if vectorised else _rk_arith
+    fn(A, b, e, N, N - 1, 10)
+    best = math.inf
+    for _ in range(repeats):
+        t0 = time.process_time()
+        fn(A, b, e, N, N - 1, reps)
+        best = min(best, time.process_time() - t0)
+    return best / reps * 1e9
+
+
+# ---------------------------------------------------------------------------------------------
+# Tables and files
+
+def table(rows, cols, markdown=False):
+    """Text (or Markdown) table of ``rows`` (dicts); ``cols`` is a list of (key, header, format)."""
+    head = [h for _, h, _ in cols]
+    body = [[fmt(r.get(k), f) if f else fmt(r.get(k)) for k, _, f in cols] for r in rows]
+    if markdown:
+        lines = ["| " + " | ".join(head) + " |", "| " + " | ".join("---" for _ in head) + " |"]
+        lines += ["| " + " | ".join(b) + " |" for b in body]
+        return "\n".join(lines)
+    w = [max(len(h), *(len(b[i]) for b in body)) if body else len(h) for i, h in enumerate(head)]
+    lines = ["  ".join(h.rjust(w[i]) for i, h in enumerate(head))]
+    lines += ["  ".join(c.rjust(w[i]) for i, c in enumerate(b)) for b in body]
+    return "\n".join(lines)
+
+
+def write_csv(path, rows, fields):
+    import csv
+    from pathlib import Path
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(fields), extrasaction="ignore")
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: _csv_value(r.get(k)) for k in fields})
+    return path
+
+
+def _csv_value(v):
+    if isinstance(v, (float, np.floating)):
+        return repr(float(v))
+    if isinstance(v, (np.integer,)):
+        return int(v)
+    return v
+
+
+def machine_note():
+    import platform
+    try:
+        load = ", ".join(f"{x:.1f}" for x in os.getloadavg())
+    except OSError:
+        load = "?"
+    return f"{platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, load average {load}"
+
+
+# ---------------------------------------------------------------------------------------------
+# A lean DP5 loop: what a step costs without the driver's extras
+
+@nb.njit(cache=True)
+def _lean_F(sid, p, z, n, m, out, J):
+    sysk.rhs(sid, z[:n], p, out[:n])
+    if m > 0:
+        sysk.jac(sid, z[:n], p, J)
+        tangent_rhs(J, z, n, m, out)
+
+
+@nb.njit(cache=True)
+def _lean_dp5(sid, x0, p, m, T, rtol, atol, hmax, A, b, e):
+    """The least an adaptive DP5 with m tangent vectors must do per step: 6 new stages
+    (FSAL), stage sums ordered for vectorisation, the error norm over state and tangent
+    vectors, the PI controller of ``integrators.control``, normalisation of the tangent vectors
+    (modified Gram-Schmidt) after each accepted step. No sections, stick times, divergence or
+    segment bookkeeping. Returns (attempted steps, sum of log r_11)."""
+    n = x0.size
+    N = n * (1 + m)
+    s = b.size
+    z = np.zeros(N)
+    z[:n] = x0
+    for k in range(m):
+        z[n + k * n + k % n] = 1.0
+    K = np.empty((s + 1, N))
+    zt = np.empty(N)
+    zn = np.empty(N)
+    err = np.empty(N)
+    J = np.empty((n, n))
+    _lean_F(sid, p, z, n, m, K[0], J)
+    h, t, err_old, steps, logs = 1e-3, 0.0, 1e-4, 0, 0.0
+    q = 5.0
+    while t < T:
+        h = min(h, hmax, T - t)
+        for i in range(1, s):
+            for r in range(N):
+                zt[r] = z[r]
+            for j in range(i):
+                c = h * A[i, j]
+                if c != 0.0:
+                    for r in range(N):
+                        zt[r] += c * K[j, r]
+            _lean_F(sid, p, zt, n, m, K[i], J)
+        for r in range(N):
+            zn[r] = z[r]
+            err[r] = 0.0
+        for j in range(s):
+            c = h * b[j]
+            if c != 0.0:
+                for r in range(N):
+                    zn[r] += c * K[j, r]
+        _lean_F(sid, p, zn, n, m, K[s], J)
+        for j in range(s + 1):
+            c = h * e[j]
+            if c != 0.0:
+                for r in range(N):
+                    err[r] += c * K[j, r]
+        steps += 1
+        en = 0.0
+        for r in range(N):
+            sc = atol + rtol * max(abs(z[r]), abs(zn[r]))
+            en += (err[r] / sc) ** 2
+        en = math.sqrt(en / N)
+        accepted = en <= 1.0
+        fac = pi_factor(en, err_old, q, accepted)
+        if not accepted:
+            h *= fac
+            continue
+        err_old = max(en, 1e-4)
+        t += h
+        for r in range(N):
+            z[r] = zn[r]
+            K[0, r] = K[s, r]
+        if m > 0:
+            for k in range(m):
+                bk = n + k * n
+                for jj in range(k):
+                    bj = n + jj * n
+                    d = 0.0
+                    for i in range(n):
+                        d += z[bj + i] * z[bk + i]
+                    for i in range(n):
+                        z[bk + i] -= d * z[bj + i]
+                rr = 0.0
+                for i in range(n):
+                    rr += z[bk + i] * z[bk + i]
+                rr = math.sqrt(rr)
+                if k == 0:
+                    logs += math.log(rr)
+                for i in range(n):
+                    z[bk + i] /= rr
+            tangent_rhs(J, z, n, m, K[0])
+        h *= fac
+    return steps, logs
+
+
+def lean_dp5_ns(system_name, params=None, x0=None, m=1, T=100.0, rtol=1e-8, atol=1e-10, hmax=0.1, repeats=3):
+    """CPU ns per attempted step of ``_lean_dp5`` (the least of ``repeats``), and its steps."""
+    from stickslip_core.integrators.tableaus import DP5
+    sysm = get_system(system_name)
+    p = sysm.param_vector(sysm.params(params))
+    x = sysm.initial_state(x0)
+    A, b, e = np.ascontiguousarray(DP5.A), np.ascontiguousarray(DP5.b), np.ascontiguousarray(DP5.e)
+    _lean_dp5(sysm.sid, x, p, m, 0.01, rtol, atol, hmax, A, b, e)
+    best, steps = math.inf, 0
+    for _ in range(repeats):
+        c0 = time.process_time()
+        steps, _ = _lean_dp5(sysm.sid, x, p, m, T, rtol, atol, hmax, A, b, e)
+        best = min(best, time.process_time() - c0)
+    return best / max(steps, 1) * 1e9, steps

@@ -3,7 +3,13 @@ they are merged from.
 
 Everything here is written and read through h5netcdf (h5py underneath), so one process loads
 one HDF5 library. Files are written under a temporary name in the target directory and renamed
-(``os.replace``, atomic on POSIX): a file that exists is complete.
+(``os.replace``, atomic on POSIX): a file that exists was complete when it was written. A chunk
+file also carries a SHA-256 of its content (``content_sha256``: every variable the merge reads,
+and the attributes that place its points), written last; ``verify_chunk`` and the merge
+recompute it, so a chunk truncated or altered afterwards (a full disk, a failing disk or
+network file system, a stray write) is refused by name instead of spoiling an atlas. Nothing
+here takes HDF5 file locks for correctness: on file systems that refuse them (NFS, Lustre)
+set ``HDF5_USE_FILE_LOCKING=FALSE`` (docs/reliability.md).
 
 * ``Layout(scene)`` -- the variables a scene stores (``VARIABLES``; the names that rendering
   and the workflow rely on), with their extra dimensions (``exponent``, ``mass``, ``crossing``,
@@ -19,6 +25,8 @@ follow only), then per-variable extra dimensions. ``regime`` and ``status`` are 
 (CF ``flag_values``/``flag_meanings``); ``open_atlas`` decodes them to strings.
 """
 import datetime as _dt
+import hashlib
+import io
 import json
 import os
 import socket
@@ -37,8 +45,13 @@ TIMING_VARIABLES = ("wall_s",)
 # Attributes that depend on how and when an atlas was made, not on the scene: left out when
 # atlases are compared for identity.
 VOLATILE_ATTRS = ("history", "date_created", "mpi_size", "n_chunks", "chunk_keys", "chunk_index",
-                  "chunk_key", "host", "timing", "schedule", "mpi_library")
+                  "chunk_key", "host", "timing", "schedule", "mpi_library",
+                  "content_sha256")     # covers wall_s, a timing variable
 CONVENTIONS = "CF-1.8"
+# What h5py and h5netcdf raise on a damaged file: OSError (truncated, not HDF5, bad filter data),
+# KeyError and RuntimeError (damaged object headers: "incorrect metadata checksum"), ValueError
+# and TypeError (damaged attributes or types).
+HDF5_READ_ERRORS = (OSError, ValueError, KeyError, RuntimeError, TypeError)
 
 
 @dataclass(frozen=True)
@@ -173,6 +186,81 @@ def _tmp_name(path):
     return path.with_name(f".{path.name}.tmp-{socket.gethostname()}-{os.getpid()}")
 
 
+def _write_durably(tmp, data, final):
+    """Write ``data`` (bytes) to ``tmp`` with plain file I/O, flush it to the disk (fsync), and
+    rename it to ``final``, then flush the directory, so that after a crash or power loss the
+    name holds the whole file or nothing. A full disk raises a plain ``OSError`` (ENOSPC) before
+    ``final`` is touched."""
+    try:
+        with open(tmp, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+    except OSError as exc:
+        raise OSError(exc.errno, exc.strerror, str(final)) from None
+    os.replace(tmp, final)
+    _fsync_dir(Path(final).parent)
+
+
+def _fsync_file(path):
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def _fsync_dir(directory):
+    try:
+        fd = os.open(directory, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:                 # some file systems refuse fsync on a directory
+        pass
+    finally:
+        os.close(fd)
+
+
+def _discard(f):
+    """Close a netCDF file whose writing failed. Where closing fails too (a full disk), mark it
+    closed: h5netcdf would otherwise flush it again when it is garbage-collected, which crashes
+    (segfault) on a file that HDF5 could not close; h5py releases the HDF5 objects itself."""
+    try:
+        f.close()
+    except Exception:
+        f._closed = True
+
+
+def _pid_alive(pid):
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:         # exists, owned by another user
+        return True
+    return True
+
+
+def remove_stale_tmp(path):
+    """Remove temporary files of ``path`` (see ``_tmp_name``) left by a writer on this host that
+    was killed (SIGKILL leaves no chance to clean up); those of live writers and of other hosts
+    stay. Returns the paths removed."""
+    path = Path(path)
+    host = socket.gethostname()
+    removed = []
+    for tmp in path.parent.glob(f".{path.name}.tmp-*"):
+        who, _, pid = tmp.name[len(f".{path.name}.tmp-"):].rpartition("-")
+        if who == host and pid.isdigit() and int(pid) != os.getpid() and not _pid_alive(int(pid)):
+            try:
+                tmp.unlink()
+                removed.append(tmp)
+            except OSError:
+                pass
+    return removed
+
+
 def _chunk_shape(shape, inner, target_bytes=1 << 18):
     """HDF5 chunk of a padded per-point variable: whole points (``inner`` trailing dims), as
     many along the last grid (or point) dimension as fit ~256 KiB, one along the others."""
@@ -300,11 +388,270 @@ def _stack(layout, records):
     return out
 
 
+# --------------------------------------------------------------------------- sizes
+
+# A floor on the CPU time of one accepted step per tangent vector + 1 (state alone: 1), for the
+# time estimate of absurd requests. Measured 5-18 us per step for 0..4 tangent vectors with dp5
+# and ros34pw2 on the 2-core development machine (benchmarks/faults.py prints it); 1 us is below
+# what any machine of today achieves with these kernels, so the estimate is a lower bound.
+STEP_SECONDS_FLOOR = 1e-6
+# Rank 0 of a sweep holds the chunk three times over at its peak: the records, their pickled copies
+# in the gather, and the padded arrays that are written.
+CHUNK_MEMORY_FACTOR = 3
+STRING_BYTES = 16               # a variable-length string: its HDF5 reference, the text not counted
+
+
+def memory_limit_bytes():
+    """Memory this process may use: the physical memory, or the cgroup's limit where lower (a
+    SLURM job's allocation). None where neither can be read."""
+    limits = []
+    try:
+        limits.append(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+    except (ValueError, OSError, AttributeError):
+        pass
+    for f in ("/sys/fs/cgroup/memory.max", "/sys/fs/cgroup/memory/memory.limit_in_bytes"):
+        try:
+            text = Path(f).read_text().strip()
+        except OSError:
+            continue
+        if text.isdigit():
+            limits.append(int(text))
+    return min(limits) if limits else None
+
+
+def bytes_per_point(layout, compressible=True):
+    """Bytes one grid point takes in the atlas's (and a chunk's) variables, uncompressed; without
+    ``compressible`` only the variables written uncompressed (all but the Poincare sets)."""
+    total = 0
+    for v in layout.variables:
+        if not compressible and v.name in ("poincare", "poincare_t"):
+            continue
+        item = STRING_BYTES if v.dtype == "str" else np.dtype(v.dtype).itemsize
+        total += item * int(np.prod(layout.shape_of(v), dtype=np.int64))
+    return total
+
+
+def estimate(scene, n_chunks=1):
+    """What a scene would cost, from its grid, needs and settings alone (no point computed):
+    ``n_points``; ``bytes_per_point``; ``atlas_bytes`` (uncompressed; the Poincare sets are
+    compressed on disk, their NaN padding almost entirely); ``chunk_memory_bytes`` (the peak on
+    rank 0 of a sweep of the largest of ``n_chunks`` chunks, ``CHUNK_MEMORY_FACTOR`` x its
+    padded size); ``merge_memory_bytes`` (the grid's owner index and one chunk); ``cpu_s_min``, a
+    lower bound on the CPU time, ``n_points`` x ``point_cost``. Points of the stick-slip family
+    at eps = 1e3 take 1e2..1e4 times longer (steps of 1e-5..1e-8 while a mass sticks)."""
+    layout = Layout(scene)
+    n_points = 1
+    for size in scene.shape:
+        n_points *= int(size)               # Python integers: no overflow for absurd grids
+    per_point = bytes_per_point(layout)
+    per_unit = n_points // max(1, scene.n_units)
+    units_per_chunk = -(-scene.n_units // max(1, int(n_chunks)))
+    cpu_s = n_points * point_cost(scene.settings, scene.system.dim)["cpu_s_min"]
+    return {"n_points": n_points, "bytes_per_point": per_point, "atlas_bytes": n_points * per_point,
+            "chunk_points": units_per_chunk * per_unit,
+            "chunk_memory_bytes": CHUNK_MEMORY_FACTOR * units_per_chunk * per_unit * per_point,
+            "chunk_file_bytes_min": units_per_chunk * per_unit * bytes_per_point(layout, compressible=False),
+            "merge_memory_bytes": 4 * n_points + CHUNK_MEMORY_FACTOR * units_per_chunk * per_unit * per_point,
+            "cpu_s_min": cpu_s}
+
+
+def point_cost(settings, dim):
+    """Lower bounds of one point's cost: ``cpu_s_min`` (steps no longer than h_max over the
+    transient and the first averaging segment, or the whole time unless the point may stop early,
+    and no more than max_steps, at ``STEP_SECONDS_FLOOR`` x (1 + exponents) a step) and
+    ``memory_bytes`` (its section buffer, max_poincare rows of 1 + dim float64)."""
+    st = settings
+    early = st.stop_when_periodic or st.target_stderr > 0
+    t_min = st.transient + (st.time / st.n_history if early else st.time)
+    steps = min(t_min / st.h_max, float(st.max_steps))
+    return {"cpu_s_min": steps * STEP_SECONDS_FLOOR * (1 + st.exponents),
+            "memory_bytes": st.max_poincare * (1 + dim) * 8}
+
+
+def format_bytes(n):
+    n = float(n)
+    for unit in ("B", "kB", "MB", "GB", "TB", "PB"):
+        if n < 1000 or unit == "PB":
+            return f"{n:.3g} {unit}"
+        n /= 1000
+
+
+def format_seconds(s):
+    if s < 60:
+        return f"{s:.2g} s"
+    if s < 3600 * 48:
+        return f"{s / 3600:.3g} CPU-hours"
+    return f"{s / 86400:.3g} CPU-days"
+
+
+def _free_bytes(directory):
+    import shutil
+    d = Path(directory)
+    while not d.exists() and d != d.parent:
+        d = d.parent
+    try:
+        return shutil.disk_usage(d).free
+    except OSError:
+        return None
+
+
+def check_chunk_resources(scene, k, n, out, memory=None, free=None):
+    """Refuse (``InputError``) a chunk whose records cannot fit this node's memory, or whose file
+    cannot fit the free space at ``out`` even without its compressible part, before any point is
+    computed. ``memory``/``free``: the limits to check against (default: this machine's)."""
+    start, stop = scene.chunk_bounds(k, n)
+    est = estimate(scene, 1)
+    per_unit = est["n_points"] // max(1, scene.n_units)
+    points = (stop - start) * per_unit
+    need_mem = CHUNK_MEMORY_FACTOR * points * est["bytes_per_point"]
+    memory = memory_limit_bytes() if memory is None else memory
+    one = point_cost(scene.settings, scene.system.dim)["memory_bytes"]
+    if memory is not None and one > memory:
+        raise InputError("settings.max_poincare", f"{scene.settings.max_poincare} section points take "
+                         f"{format_bytes(one)} per point, this node has {format_bytes(memory)}",
+                         f"max_poincare <= {memory // (8 * (1 + scene.system.dim))}")
+    cost = (f"{points} points, at least {format_seconds(est['cpu_s_min'] * points / max(1, est['n_points']))} "
+            f"of computing")
+    if memory is not None and need_mem > memory:
+        smallest = -(-scene.n_units * need_mem // max(1, (stop - start) * memory))
+        field = "settings.max_poincare" if scene.needs.poincare else "--chunk"
+        raise InputError(field, f"chunk {k}/{n} ({cost}) would need about {format_bytes(need_mem)} of memory on "
+                         f"rank 0 (the records and their padded arrays, {format_bytes(est['bytes_per_point'])} "
+                         f"a point) but this node has {format_bytes(memory)}",
+                         f"more chunks (--chunk K/N with N >= {smallest}), or a smaller settings.max_poincare")
+    free = _free_bytes(Path(out).parent) if free is None else free
+    need_disk = points * bytes_per_point(Layout(scene), compressible=False)
+    if free is not None and need_disk > free:
+        raise InputError("--out", f"chunk {k}/{n} ({cost}) needs at least {format_bytes(need_disk)} on disk, "
+                         f"{format_bytes(free)} are free at {str(Path(out).parent)!r}",
+                         "a file system with room for it, or more chunks")
+    return est
+
+
 # --------------------------------------------------------------------------- chunk files
+
+# Attributes covered by a chunk's content checksum: those the merge uses to accept a chunk and to
+# place its points (with the variables ``params`` and ``branch``).
+CHECKSUM_ATTRS = ("format", "chunk_key", "unit_start", "unit_stop", "scene", "system", "mode", "settings",
+                  "needs", "state_names", "x0", "exponents")
+
+
+def _var_digest(name, values):
+    """SHA-256 of one variable as stored: name, kind, shape and little-endian bytes; strings as
+    length-prefixed UTF-8 (so h5py's bytes and str read back alike)."""
+    a = np.asarray(values)
+    h = hashlib.sha256(f"{name}\0{a.shape}\0".encode())
+    if a.dtype == object or a.dtype.kind in "SU":
+        for x in _decode(a).ravel():
+            b = x.encode("utf-8", "surrogatepass")
+            h.update(len(b).to_bytes(8, "little"))
+            h.update(b)
+    else:
+        h.update(f"{a.dtype.kind}{a.dtype.itemsize}\0".encode())
+        h.update(np.ascontiguousarray(a, dtype=a.dtype.newbyteorder("<")).tobytes())
+    return h.hexdigest()
+
+
+def _attr_digest(attrs):
+    def plain(v):
+        if isinstance(v, np.ndarray):
+            return [plain(x) for x in v.tolist()] if v.ndim else plain(v.item())
+        if isinstance(v, np.generic):
+            return v.item()
+        if isinstance(v, bytes):
+            return v.decode("utf-8", "surrogatepass")
+        return v
+    text = json.dumps({k: plain(attrs.get(k)) for k in CHECKSUM_ATTRS}, sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def content_digest(var_digests, attrs):
+    """The chunk checksum: SHA-256 over the attributes in ``CHECKSUM_ATTRS`` and the digests
+    of the variables (``{name: _var_digest}``), independent of the order they were read in."""
+    h = hashlib.sha256(_attr_digest(attrs).encode())
+    for name in sorted(var_digests):
+        h.update(f"{name}={var_digests[name]};".encode())
+    return h.hexdigest()
+
+
+def _chunk_error(path, problem):
+    return InputError("CHUNK", f"{str(path)!r} {problem}; delete it and compute it again (the workflow "
+                      "recomputes it on its next run)", "complete chunk files of stickslip sweep")
+
+
+def verify_chunk(path):
+    """Check that ``path`` is a complete, unaltered chunk file: it opens as HDF5, is of this
+    chunk format, and the content checksum written with it matches what is read now. Returns its
+    attributes; raises ``InputError`` naming the file and the problem."""
+    import h5netcdf
+    from .scene import CHUNK_FORMAT
+    path = Path(path)
+    if not path.is_file():
+        raise InputError("CHUNK", f"no such file: {str(path)!r}", "chunk files of stickslip sweep")
+    try:
+        with h5netcdf.File(path, "r") as f:
+            attrs = dict(f.attrs)
+            if attrs.get("format") != CHUNK_FORMAT:
+                raise InputError("CHUNK", f"{str(path)!r} is not a chunk file of this version (format "
+                                 f"{attrs.get('format')!r})", CHUNK_FORMAT)
+            if "content_sha256" not in attrs:
+                raise _chunk_error(path, "has no content checksum (incomplete, or written before checksums)")
+            names = str(attrs.get("content_variables", "")).split()
+            digests = {}
+            for name in names:
+                if name not in f.variables:
+                    raise _chunk_error(path, f"lacks variable {name!r}")
+                digests[name] = _var_digest(name, f.variables[name][...])
+    except InputError:
+        raise
+    except HDF5_READ_ERRORS as exc:
+        if _lock_error(exc):
+            raise OSError(exc.errno, exc.strerror or _one_line(exc), str(path)) from None
+        raise _chunk_error(path, f"is truncated or corrupt ({type(exc).__name__}: {_one_line(exc)})") from None
+    if content_digest(digests, attrs) != attrs["content_sha256"]:
+        raise _chunk_error(path, "is corrupt: its content does not match the checksum written with it")
+    return attrs
+
+
+def _lock_error(exc):
+    """Whether HDF5 refused to open a file because it could not lock it: another process holds it,
+    or the file system refuses locks (NFS, Lustre): not a fault of the file."""
+    text = str(exc).lower()
+    return isinstance(exc, OSError) and ("unable to lock" in text or "file locking" in text)
+
+
+def _one_line(exc, limit=200):
+    text = " ".join(str(exc).split())
+    return text if len(text) <= limit else text[:limit] + "..."
+
+
+def quarantine_corrupt_chunks(paths, log=None):
+    """Verify the chunk files among ``paths`` that exist; rename each one that fails to
+    ``NAME.corrupt`` (kept for inspection) so that a workflow sees it missing and computes it
+    again. Temporary files left by killed writers on this host are removed. Returns the list of
+    (path, reason) renamed. Cost: one read of every existing chunk."""
+    bad = []
+    for p in map(Path, paths):
+        remove_stale_tmp(p)
+        if not p.exists():
+            continue
+        try:
+            verify_chunk(p)
+        except InputError as exc:
+            target = p.with_name(p.name + ".corrupt")
+            os.replace(p, target)
+            bad.append((p, exc.problem))
+            if log:
+                log(f"chunk {p} is unusable, moved to {target.name} and computed again: {exc.problem}")
+    return bad
+
 
 def write_chunk(path, scene, chunk, records, meta=None):
     """Write chunk ``chunk`` (a ``scene.Chunk``) with one record per point, in the chunk's point
-    order, to ``path`` (temporary name, then renamed). ``meta``: extra (volatile) attributes."""
+    order, to ``path``: built in memory, written under a temporary name, flushed to disk and
+    renamed (``_write_durably``), with its content checksum (``content_sha256``) written last.
+    ``meta``: extra (volatile) attributes. A full disk raises ``OSError`` (ENOSPC) and leaves
+    ``path`` as it was."""
     import h5netcdf
     from .scene import CHUNK_FORMAT, content_key
     layout = Layout(scene)
@@ -313,9 +660,13 @@ def write_chunk(path, scene, chunk, records, meta=None):
         raise ValueError(f"{len(records)} records for {len(points)} points")
     data = _stack(layout, records)
     path = Path(path)
+    remove_stale_tmp(path)
     tmp = _tmp_name(path)
+    # built in memory, then written with plain file I/O: HDF5 never writes a partial file, and a
+    # full disk is one clean OSError (rank 0 holds the chunk's arrays anyway)
+    buffer = io.BytesIO()
     try:
-        with h5netcdf.File(tmp, "w") as f:
+        with h5netcdf.File(buffer, "w") as f:
             f.attrs.update(provenance(scene, "stickslip sweep"))
             f.attrs.update(format=CHUNK_FORMAT, chunk_index=np.int64(chunk.k), n_chunks=np.int64(chunk.n),
                            chunk_key=content_key(scene, chunk), unit_start=np.int64(chunk.unit_start),
@@ -339,7 +690,15 @@ def write_chunk(path, scene, chunk, records, meta=None):
                 chunks = _chunk_shape((len(points),) + layout.shape_of(var), layout.shape_of(var)) if big else None
                 v = _create(f, var.name, dims, var.dtype, data=data[var.name], chunks=chunks, compress=big)
                 v.attrs.update(_var_attrs(var))
-        os.replace(tmp, path)
+            # the checksum, of the values as stored, written last: a file without it is incomplete
+            digests = {"params": _var_digest("params", f.variables["params"][...]),
+                       "branch": _var_digest("branch", f.variables["branch"][...])}
+            for var in layout.variables:
+                stored = data[var.name] if var.dtype == "str" else np.asarray(data[var.name], dtype=var.dtype)
+                digests[var.name] = _var_digest(var.name, stored)
+            f.attrs["content_variables"] = " ".join(digests)
+            f.attrs["content_sha256"] = content_digest(digests, dict(f.attrs))
+        _write_durably(tmp, buffer.getbuffer(), path)
     finally:
         if tmp.exists():
             tmp.unlink()
@@ -348,12 +707,16 @@ def write_chunk(path, scene, chunk, records, meta=None):
 
 def read_chunk_attrs(path):
     import h5netcdf
+    if not Path(path).is_file():
+        raise InputError("CHUNK", f"no such file: {str(path)!r}", "chunk files of stickslip sweep")
     try:
         with h5netcdf.File(path, "r") as f:
             return dict(f.attrs)
-    except (OSError, ValueError) as exc:
-        raise InputError("CHUNK", f"cannot read {str(path)!r} as a chunk file: {exc}", "chunk files of stickslip sweep") \
-            from None
+    except HDF5_READ_ERRORS as exc:
+        if _lock_error(exc):
+            raise OSError(exc.errno, exc.strerror or _one_line(exc), str(path)) from None
+        raise InputError("CHUNK", f"cannot read {str(path)!r} as a chunk file (truncated, corrupt or not HDF5: "
+                         f"{_one_line(exc)})", "chunk files of stickslip sweep") from None
 
 
 _MUST_MATCH = ("system", "mode", "settings", "needs", "state_names")
@@ -430,6 +793,83 @@ def _boxes(idx):
     return joined
 
 
+def _merge_one(path, attrs, scene, layout, grid_shape, owner, ci, paths, targets):
+    """Place one chunk's points into the atlas variables ``targets`` (boxes of the grid), marking
+    them in ``owner``; verify its content checksum on the values read. Returns (points, boxes)."""
+    import h5netcdf
+    with h5netcdf.File(path, "r") as cf:
+        params_raw = cf.variables["params"][...]
+        branch_raw = cf.variables["branch"][...]
+        digests = {"params": _var_digest("params", params_raw), "branch": _var_digest("branch", branch_raw)}
+        params = np.asarray(params_raw, float)
+        branch = _decode(branch_raw)
+        idx = _grid_index(path, scene, params, branch)
+        boxes = []
+        if len(idx):         # an empty chunk (more chunks than units) places nothing
+            flat = np.ravel_multi_index(tuple(idx.T), grid_shape)
+            if len(np.unique(flat)) != len(flat):
+                raise InputError("CHUNK", f"{str(path)!r} holds a grid point twice", "chunks without repeats")
+            seen = owner.ravel()[flat] >= 0
+            if np.any(seen):
+                j = int(np.nonzero(seen)[0][0])
+                where = _point_text(scene, idx[j])
+                first = paths[owner.ravel()[flat[j]]]
+                raise InputError("CHUNK", f"chunks overlap: {where} is in {str(first)!r} "
+                                 f"and {str(path)!r}", "chunks that tile the grid exactly once")
+            owner.ravel()[flat] = ci
+            for lo, hi in _boxes(idx):
+                shape = tuple(int(x) for x in hi - lo)
+                rows = np.nonzero(np.all((idx >= lo) & (idx < hi), axis=1))[0]
+                local = tuple((idx[rows] - lo).T)
+                # the usual case (mode fixed): the box's points are consecutive in the chunk and in
+                # C order, so the box is a reshaped slice of the chunk's arrays, no copy
+                in_order = (rows[-1] - rows[0] + 1 == len(rows) and
+                            np.array_equal(np.ravel_multi_index(local, shape), np.arange(len(rows))))
+                boxes.append((tuple(slice(int(a), int(b)) for a, b in zip(lo, hi)), shape,
+                              slice(int(rows[0]), int(rows[-1]) + 1) if in_order else rows, local, in_order))
+        for var in layout.variables:
+            values = cf.variables[var.name][...]
+            digests[var.name] = _var_digest(var.name, values)
+            if var.dtype == "str":
+                values = _decode(values)
+            for where, shape, rows, local, in_order in boxes:
+                if in_order:
+                    block = values[rows].reshape(shape + layout.shape_of(var))
+                else:
+                    block = np.empty(shape + layout.shape_of(var), dtype=values.dtype)
+                    block[local] = values[rows]
+                targets[var.name][where] = block
+            del values
+    if set(digests) != set(str(attrs.get("content_variables", "")).split()) or \
+            content_digest(digests, attrs) != attrs["content_sha256"]:
+        raise _chunk_error(path, "is corrupt: its content does not match the checksum written with it")
+    return len(idx), len(boxes)
+
+
+def _check_merge_resources(scene, paths, out):
+    """Refuse a merge that cannot fit: the atlas takes about what its chunks take on disk (the
+    same variables, compressed alike); the merge holds the grid's owner index (4 bytes a point)
+    and the largest variable of one chunk in memory."""
+    sizes = [p.stat().st_size for p in paths if p.exists()]
+    free = _free_bytes(Path(out).parent)
+    # a margin: HDF5 must not meet a full disk (after a failed write it cannot close the file,
+    # and the process crashes at exit), so refuse where the atlas might not fit
+    need = int(1.25 * sum(sizes)) + (1 << 20)
+    if free is not None and need > free:
+        raise InputError("--out", f"the atlas needs about {format_bytes(need)} (its {len(paths)} chunk(s) take "
+                         f"{format_bytes(sum(sizes))}), {format_bytes(free)} are free at {str(Path(out).parent)!r}",
+                         "a file system with room for the atlas")
+    memory = memory_limit_bytes()
+    layout = Layout(scene)
+    largest = max((STRING_BYTES if v.dtype == "str" else np.dtype(v.dtype).itemsize)
+                  * int(np.prod(layout.shape_of(v), dtype=np.int64)) for v in layout.variables)
+    n_points = estimate(scene)["n_points"]
+    need = 4 * n_points + largest * -(-n_points // max(1, len(paths)))     # a lower bound
+    if memory is not None and need > memory:
+        raise InputError("CHUNK", f"merging needs about {format_bytes(need)} of memory (the grid's index and the "
+                         f"largest chunk), this node has {format_bytes(memory)}", "smaller chunks, or a bigger node")
+
+
 def merge_chunks(paths, out, scene=None, log=None):
     """Merge chunk files into the atlas ``out``.
 
@@ -450,12 +890,15 @@ def merge_chunks(paths, out, scene=None, log=None):
         scene = Scene.from_text(attrs0["scene"])
     layout = Layout(scene)
     grid_shape = scene.shape
+    _check_merge_resources(scene, paths, out)
     owner = np.full(grid_shape, -1, dtype=np.int32)     # chunk number of each grid point
     out = Path(out)
+    remove_stale_tmp(out)
     tmp = _tmp_name(out)
     mpi_sizes, keys = [], []
     try:
-        with h5netcdf.File(tmp, "w") as f:
+        f = h5netcdf.File(tmp, "w")
+        try:
             f.attrs.update(provenance(scene, "stickslip merge " + " ".join(p.name for p in paths)))
             f.dimensions = dict(zip(scene.dims, grid_shape))
             if scene.mode == "follow":
@@ -476,50 +919,21 @@ def merge_chunks(paths, out, scene=None, log=None):
             for ci, path in enumerate(paths):
                 attrs = read_chunk_attrs(path)
                 _check_compatible(path, attrs, scene)
+                if "content_sha256" not in attrs:
+                    raise _chunk_error(path, "has no content checksum (incomplete, or written before checksums)")
                 mpi_sizes.append(int(attrs.get("mpi_size", 0)))
                 keys.append(str(attrs.get("chunk_key", "")))
-                with h5netcdf.File(path, "r") as cf:
-                    params = np.asarray(cf.variables["params"][...], float)
-                    branch = _decode(cf.variables["branch"][...])
-                    idx = _grid_index(path, scene, params, branch)
-                    if len(idx) == 0:
-                        continue
-                    flat = np.ravel_multi_index(tuple(idx.T), grid_shape)
-                    if len(np.unique(flat)) != len(flat):
-                        raise InputError("CHUNK", f"{str(path)!r} holds a grid point twice", "chunks without repeats")
-                    seen = owner.ravel()[flat] >= 0
-                    if np.any(seen):
-                        j = int(np.nonzero(seen)[0][0])
-                        where = _point_text(scene, idx[j])
-                        first = paths[owner.ravel()[flat[j]]]
-                        raise InputError("CHUNK", f"chunks overlap: {where} is in {str(first)!r} "
-                                         f"and {str(path)!r}", "chunks that tile the grid exactly once")
-                    owner.ravel()[flat] = ci
-                    boxes = []
-                    for lo, hi in _boxes(idx):
-                        shape = tuple(int(x) for x in hi - lo)
-                        rows = np.nonzero(np.all((idx >= lo) & (idx < hi), axis=1))[0]
-                        local = tuple((idx[rows] - lo).T)
-                        # the usual case (mode fixed): the box's points are consecutive in the chunk and in
-                        # C order, so the box is a reshaped slice of the chunk's arrays, no copy
-                        in_order = (rows[-1] - rows[0] + 1 == len(rows) and
-                                    np.array_equal(np.ravel_multi_index(local, shape), np.arange(len(rows))))
-                        boxes.append((tuple(slice(int(a), int(b)) for a, b in zip(lo, hi)), shape,
-                                      slice(int(rows[0]), int(rows[-1]) + 1) if in_order else rows, local, in_order))
-                    for var in layout.variables:
-                        values = cf.variables[var.name][...]
-                        if var.dtype == "str":
-                            values = _decode(values)
-                        for where, shape, rows, local, in_order in boxes:
-                            if in_order:
-                                block = values[rows].reshape(shape + layout.shape_of(var))
-                            else:
-                                block = np.empty(shape + layout.shape_of(var), dtype=values.dtype)
-                                block[local] = values[rows]
-                            targets[var.name][where] = block
-                        del values
+                try:
+                    n_merged, n_boxes = _merge_one(path, attrs, scene, layout, grid_shape, owner, ci, paths, targets)
+                except (InputError, MemoryError):
+                    raise
+                except HDF5_READ_ERRORS as exc:
+                    if _lock_error(exc):
+                        raise OSError(exc.errno, exc.strerror or _one_line(exc), str(path)) from None
+                    raise _chunk_error(path, f"is truncated or corrupt ({type(exc).__name__}: {_one_line(exc)})") \
+                        from None
                 if log:
-                    log(f"merged {path} ({len(idx)} points, {len(boxes)} boxes)")
+                    log(f"merged {path} ({n_merged} points, {n_boxes} boxes)")
             missing = np.argwhere(owner < 0)
             if len(missing):
                 show = "; ".join(_point_text(scene, i) for i in missing[:5])
@@ -527,7 +941,17 @@ def merge_chunks(paths, out, scene=None, log=None):
                                  f"(e.g. {show})", "chunks that tile the grid exactly once")
             f.attrs.update(n_chunks=np.int64(len(paths)), chunk_keys=" ".join(keys),
                            mpi_size=np.array(mpi_sizes, dtype=np.int64))
+        except BaseException:
+            _discard(f)
+            raise
+        try:
+            f.close()
+        except BaseException:
+            f._closed = True        # never close twice: h5netcdf's second flush crashes on it
+            raise
+        _fsync_file(tmp)
         os.replace(tmp, out)
+        _fsync_dir(out.parent)
     finally:
         if tmp.exists():
             tmp.unlink()
@@ -542,6 +966,37 @@ def _point_text(scene, index):
 
 
 # --------------------------------------------------------------------------- query side
+
+ATLAS_VARIABLES = ("regime", "status", "message", "n_steps", "wall_s")
+
+
+def check_atlas(path, field="ATLAS"):
+    """Raise ``InputError`` (naming ``field``) unless ``path`` is an atlas of ``stickslip merge``:
+    an HDF5 file with the package's provenance, a scene and the variables every atlas has. A chunk
+    file, another netCDF/HDF5 file, a text or an empty file are refused by name. Returns the
+    file's global attributes."""
+    import h5netcdf
+    from .scene import CHUNK_FORMAT
+    path = Path(path)
+    allowed = "an atlas written by stickslip merge"
+    if not path.is_file():
+        raise InputError(field, f"no such file: {str(path)!r}", allowed)
+    try:
+        with h5netcdf.File(path, "r") as f:
+            attrs, names = dict(f.attrs), set(f.variables)
+    except HDF5_READ_ERRORS as exc:
+        if _lock_error(exc):
+            raise OSError(exc.errno, exc.strerror or _one_line(exc), str(path)) from None
+        raise InputError(field, f"{str(path)!r} is not a netCDF4/HDF5 file ({_one_line(exc)})", allowed) from None
+    if attrs.get("format") == CHUNK_FORMAT:
+        raise InputError(field, f"{str(path)!r} is a chunk file, not an atlas",
+                         "an atlas: stickslip merge CHUNK... --out ATLAS makes one")
+    missing = [v for v in ATLAS_VARIABLES if v not in names]
+    if missing or not str(attrs.get("source", "")).startswith("stickslip") or "scene" not in attrs:
+        why = f"no variable {missing[0]!r}" if missing else "no stickslip source and scene attributes"
+        raise InputError(field, f"{str(path)!r} is not a stickslip atlas ({why})", allowed)
+    return attrs
+
 
 def open_atlas(path, decode=True):
     """The atlas as an ``xarray.Dataset`` (engine h5netcdf, lazily loaded).

@@ -36,6 +36,14 @@ from .systems import get_system
 NEEDS = ("poincare", "lambda_max", "spectrum", "stick_fraction", "regime")
 DIRECTIONS = ("up", "down")
 CHUNK_FORMAT = "stickslip-chunk-1"
+# Grids beyond these sizes are refused with an estimate of what they would cost (atlas.estimate):
+# past 1e9 points the merge's grid index alone takes 4 GB and even 1 ms a point is 11 CPU-days; an
+# axis of more than 1e7 values is larger than any figure can show.
+MAX_AXIS_POINTS = 10 ** 7
+MAX_GRID_POINTS = 10 ** 9
+# A scene whose lower bound of CPU time (atlas.estimate: steps no longer than h_max at 1 us) passes
+# 1e9 s (30 CPU-years; really 5-20x more) is refused as a mistake.
+MAX_CPU_SECONDS = 1e9
 
 
 # --------------------------------------------------------------------------- YAML and schema
@@ -68,12 +76,47 @@ def _construct_mapping(loader, node, deep=False):
 _Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
 
 
+MAX_YAML_NODES = 10 ** 6
+
+
+def _expanded_size(obj, memo, limit):
+    """Number of nodes of ``obj`` with YAML aliases expanded (what a validator walks), counted
+    once per distinct node; stops counting past ``limit``."""
+    if id(obj) in memo:
+        return memo[id(obj)]
+    size = 1
+    if isinstance(obj, dict):
+        items = list(obj.keys()) + list(obj.values())
+    elif isinstance(obj, list):
+        items = obj
+    else:
+        items = ()
+    for item in items:
+        size += _expanded_size(item, memo, limit)
+        if size > limit:
+            break
+    memo[id(obj)] = size
+    return size
+
+
 def yaml_load(text):
-    """Parse YAML text with the scene loader (floats like 1e-8, no duplicate keys)."""
+    """Parse YAML text with the scene loader (floats like 1e-8, no duplicate keys). Refuses,
+    as ``InputError``, text that is not YAML, nests deeper than Python can follow, or whose
+    aliases expand to more than ``MAX_YAML_NODES`` nodes (a "billion laughs" document)."""
     try:
-        return yaml.load(text, Loader=_Loader)
+        doc = yaml.load(text, Loader=_Loader)
     except yaml.YAMLError as exc:
-        raise InputError("scene", f"not valid YAML: {exc}".replace("\n", " "), "a YAML mapping") from None
+        raise InputError("scene", " ".join(f"not valid YAML: {exc}".split()), "a YAML mapping") from None
+    except RecursionError:
+        raise InputError("scene", "nested too deeply", "a YAML mapping of scene fields") from None
+    try:
+        size = _expanded_size(doc, {}, MAX_YAML_NODES)
+    except RecursionError:
+        raise InputError("scene", "nested too deeply", "a YAML mapping of scene fields") from None
+    if size > MAX_YAML_NODES:
+        raise InputError("scene", f"expands to more than {MAX_YAML_NODES} values (through aliases)",
+                         "a YAML mapping of scene fields")
+    return doc
 
 
 @lru_cache(maxsize=1)
@@ -95,7 +138,20 @@ def _describe(v):
 
 
 def _schema_error(err):
-    """An ``InputError`` from the first (shallowest) jsonschema error: field, problem, allowed."""
+    """An ``InputError`` from the first (shallowest) jsonschema error: field, problem, allowed
+    (from the schema where the error itself names nothing allowed)."""
+    exc = _schema_error_text(err)
+    if exc.allowed:
+        return exc
+    sch = err.schema if isinstance(err.schema, dict) else {}
+    t = sch.get("type")
+    allowed = (sch.get("x-allowed") or (", ".join(map(str, sch["enum"])) if "enum" in sch else None)
+               or (f"{'an' if t[0] in 'aeiou' else 'a'} {t}" if isinstance(t, str) else None)
+               or " ".join(str(sch.get("description", "see stickslip_core/schemas/scene.schema.yaml")).split()))
+    return InputError(exc.field, exc.problem, allowed)
+
+
+def _schema_error_text(err):
     field = _field(err.absolute_path)
     sch = err.schema if isinstance(err.schema, dict) else {}
     v, inst = err.validator, err.instance
@@ -108,7 +164,14 @@ def _schema_error(err):
         return InputError(field, err.message, allowed)
     if v == "required":
         missing = [k for k in err.validator_value if k not in inst]
-        return InputError(_field(list(err.absolute_path) + [missing[0]]), "missing required field", None)
+        sub = sch.get("properties", {}).get(missing[0], {})
+        if "$ref" in sub:
+            sub = schema()["$defs"].get(sub["$ref"].rsplit("/", 1)[-1], {})
+        what = sub.get("x-allowed") or (f"{'an' if sub['type'][0] in 'aeiou' else 'a'} {sub['type']}"
+                                        if isinstance(sub.get("type"), str) else None)
+        if missing[0] == "sweep":
+            what = "a list of {param: NAME, linspace|logspace: [start, stop, num] or values: [...]}"
+        return InputError(_field(list(err.absolute_path) + [missing[0]]), "missing required field", what)
     if v == "enum":
         return InputError(field, f"unknown value {_describe(inst)}", ", ".join(map(str, err.validator_value)))
     if v in ("oneOf", "anyOf", "not"):
@@ -270,6 +333,27 @@ class Scene:
         doc["settings"] = self.settings.to_dict()
         del doc["settings"]["exponents"]
         self.document = doc
+        self._check_size()
+
+    def _check_size(self):
+        """Refuse a grid too large to be meant, with what it would cost (``atlas.estimate``)."""
+        from .atlas import estimate, format_bytes, format_seconds
+        n = 1
+        for a in self.axes:
+            n *= len(a)
+        est = estimate(self)
+        grid = " x ".join(f"{a.name} {len(a)}" for a in self.axes)
+        cost = (f"its atlas would take at least {format_bytes(est['atlas_bytes'])} and computing it at least "
+                f"{format_seconds(est['cpu_s_min'])}")
+        if n > MAX_GRID_POINTS:
+            raise InputError("sweep", f"the grid has {n:.3g} points ({grid}): {cost}",
+                             f"at most {MAX_GRID_POINTS:.0e} points")
+        if est["cpu_s_min"] > MAX_CPU_SECONDS:
+            st = self.settings
+            raise InputError("settings", f"{n} points ({grid}) of transient {st.transient:g} + time {st.time:g} at "
+                             f"steps <= h_max {st.h_max:g}: {cost}",
+                             f"a scene below {MAX_CPU_SECONDS:.0e} CPU-seconds at 1 us a step "
+                             "(fewer points, shorter times, or a larger h_max)")
 
     # -- construction helpers
 
@@ -279,20 +363,27 @@ class Scene:
 
     def _axis(self, i, a):
         field = f"sweep[{i}]"
+        for key in ("linspace", "logspace"):
+            if key in a and a[key][2] > MAX_AXIS_POINTS:
+                raise InputError(f"{field}.{key}", f"{a[key][2]:.3g} points on one axis are refused (an axis "
+                                 f"takes 8 bytes a value in every chunk and the atlas, and each value is at least "
+                                 f"one point to compute)", f"num <= {MAX_AXIS_POINTS:.0e}")
         if "linspace" in a:
             start, stop, num = a["linspace"]
             if num > 1 and not start < stop:
                 raise InputError(f"{field}.linspace", f"start must be < stop, got {start} >= {stop} (the grid is "
                                  "stored ascending; sweep downward with mode: follow, direction: down)",
                                  "[start, stop, num] with start < stop")
-            values = np.linspace(float(start), float(stop), int(num))
+            with np.errstate(over="ignore", invalid="ignore"):      # checked for finiteness below
+                values = np.linspace(float(start), float(stop), int(num))
             spec = {"param": a["param"], "linspace": [float(start), float(stop), int(num)]}
         elif "logspace" in a:
             start, stop, num = a["logspace"]
             if num > 1 and not start < stop:
                 raise InputError(f"{field}.logspace", f"start must be < stop, got {start} >= {stop}",
                                  "[start, stop, num] with 0 < start < stop")
-            values = np.geomspace(float(start), float(stop), int(num))
+            with np.errstate(over="ignore", invalid="ignore"):
+                values = np.geomspace(float(start), float(stop), int(num))
             spec = {"param": a["param"], "logspace": [float(start), float(stop), int(num)]}
         else:
             values = np.array([float(v) for v in a["values"]])
@@ -303,7 +394,13 @@ class Scene:
                                  "direction: down)", "strictly increasing numbers")
             spec = {"param": a["param"], "values": [float(v) for v in values]}
         key = next(k for k in ("linspace", "logspace", "values") if k in a)
-        for v in values:
+        if not np.all(np.isfinite(values)):
+            raise InputError(f"{field}.{key}", "gives non-finite values", "finite numbers")
+        if np.any(np.diff(values) <= 0):       # e.g. a linspace finer than float64 resolves
+            raise InputError(f"{field}.{key}", "gives repeated values (the interval is too narrow for the number "
+                             "of points in float64)", "values that differ")
+        # the parameter constraints are bounds (finite, > 0, >= 0): the ends of an ascending axis decide
+        for v in (values[:1] if len(values) < 2 else values[[0, -1]]):
             try:
                 self.system.params({**self.params, a["param"]: v})
             except InputError as exc:
@@ -471,6 +568,8 @@ def load_scene(path):
         text = path.read_text()
     except OSError as exc:
         raise InputError("scene", f"cannot read {str(path)!r}: {exc.strerror}", "a readable YAML file") from None
+    except UnicodeDecodeError:
+        raise InputError("scene", f"{str(path)!r} is not a text file (not UTF-8)", "a YAML scene file") from None
     return Scene.from_text(text, name=path.stem.removesuffix(".scene"))
 
 

@@ -16,10 +16,21 @@ Within shared memory the atomics need no progress from the target; across nodes 
 the network's atomics (UCX/OFI provide them on InfiniBand, Slingshot, Omni-Path; over plain
 TCP a fetch-and-add may wait until rank 0 next enters MPI, i.e. up to one point).
 
+A rank that dies (killed, out of memory) must not leave the others waiting for it forever: under
+MPICH's hydra ``mpiexec`` the launcher kills the whole job within a second, but ``srun`` without
+``--kill-on-bad-exit`` lets the survivors run on, finish alone and wait in the final barrier until
+the job's time limit (measured: benchmarks/faults.py). So every rank also runs a watchdog thread
+(``PeerWatchdog``) that checks once a second that the ranks sharing its node are still alive (by
+process id and start time, from /proc) and aborts the job (``MPI_Abort``) when one is gone; the
+chunk file is written only after every rank has delivered its records, so nothing that looks
+complete is left behind. Ranks on other nodes are covered by the launcher (``srun
+--kill-on-bad-exit=1`` in the SLURM profile) and by the watchdogs of their own node.
+
 Ranks that run out of work wait in a non-blocking barrier polled with growing sleeps, not in a
 spinning collective; then rank 0 gathers the records and writes the chunk file (so rank 0 holds
-the whole chunk: about 2 x points x max_poincare x (n + 1) x 8 bytes with Poincare points;
-size chunks accordingly). Results are a
+the whole chunk: up to 3 x points x max_poincare x (n + 1) x 8 bytes with Poincare points,
+``atlas.estimate``; a chunk that cannot fit this node's memory, or its file the free disk, is
+refused before any point is computed, ``atlas.check_chunk_resources``). Results are a
 function of the scene and the point alone (a unit is computed start to end by one rank, the
 kernels are deterministic), so the chunk is bitwise the same for any number of ranks.
 
@@ -30,13 +41,16 @@ import json
 import os
 import socket
 import sys
+import threading
 import time
 import traceback
 from pathlib import Path
 
 import numpy as np
 
-from .atlas import STATUS, STATUS_CODE, Layout, write_chunk
+from .atlas import STATUS, STATUS_CODE, Layout, check_chunk_resources, write_chunk
+from .errors import InputError
+from .regimes import CODE as REGIME_CODE
 
 # Environment variables through which launchers state the world size they started.
 WORLD_SIZE_VARS = ("PMI_SIZE", "OMPI_COMM_WORLD_SIZE")
@@ -59,6 +73,12 @@ class SerialComm:
 
     def gather(self, obj, root=0):
         return [obj]
+
+    def bcast(self, obj, root=0):
+        return obj
+
+    def node_peers(self):
+        return []
 
     def node_size(self):
         return 1
@@ -86,6 +106,16 @@ class MPIComm:
     def gather(self, obj, root=0):
         return self.comm.gather(obj, root=root)
 
+    def bcast(self, obj, root=0):
+        return self.comm.bcast(obj, root=root)
+
+    def node_peers(self):
+        """(world rank, pid, start time) of the other ranks that share this node's memory."""
+        local = self.comm.Split_type(self.MPI.COMM_TYPE_SHARED)
+        everyone = local.allgather((self.rank, os.getpid(), process_start(os.getpid())))
+        local.Free()
+        return [e for e in everyone if e[0] != self.rank]
+
     def node_size(self):
         local = self.comm.Split_type(self.MPI.COMM_TYPE_SHARED)
         n = local.Get_size()
@@ -107,6 +137,77 @@ class MPIComm:
 
     def library(self):
         return self.MPI.Get_library_version().splitlines()[0].strip()
+
+
+def process_start(pid):
+    """Start time of process ``pid`` (clock ticks since boot, from /proc/PID/stat), or None if
+    it is gone or a zombie. Where /proc is missing: True while the process exists."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        if Path("/proc/self/stat").exists():
+            return None
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return None
+        except PermissionError:
+            pass
+        return True
+    fields = stat.rsplit(")", 1)[1].split()     # fields 3.. of proc(5): state first, starttime 22nd
+    return None if fields[0] in ("Z", "X", "x") else fields[19]
+
+
+class PeerWatchdog:
+    """A daemon thread that checks every ``interval`` seconds that the given ranks of this node
+    (``node_peers``) still run, and on the first that is gone prints one line and calls
+    ``on_lost(rank, pid)`` (default: ``MPI_Abort`` of COMM_WORLD, which the launcher turns into
+    the end of every rank). A thread, so that it acts while the main thread waits inside MPI (a
+    blocking call releases the GIL); it cannot act while a point's kernel holds the GIL, at most
+    one integration segment."""
+
+    def __init__(self, mcomm, peers, interval=1.0, on_lost=None, stream=None):
+        self.mcomm, self.peers, self.interval = mcomm, list(peers), interval
+        self.on_lost = on_lost or self._abort
+        self.stream = stream or sys.stderr
+        self.stop_event = threading.Event()
+        self.lost = None
+        self.thread = threading.Thread(target=self._run, name="stickslip-peer-watchdog", daemon=True)
+
+    def start(self):
+        if self.peers:
+            self.thread.start()
+        return self
+
+    def check(self):
+        """(rank, pid) of the first peer that is gone, or None."""
+        for rank, pid, start in self.peers:
+            if process_start(pid) != start:
+                return rank, pid
+        return None
+
+    def _run(self):
+        while not self.stop_event.wait(self.interval):
+            lost = self.check()
+            if lost and not self.stop_event.is_set():
+                self.lost = lost
+                self.stream.write(f"stickslip sweep: error: rank {lost[0]} (pid {lost[1]}) on this node ended "
+                                  f"before the chunk was done; aborting every rank (no chunk file is written; "
+                                  f"run the chunk again)\n")
+                self.stream.flush()
+                self.on_lost(*lost)
+                return
+
+    def _abort(self, rank, pid):
+        self.mcomm.abort(EXIT_RANK_LOST)
+
+    def stop(self):
+        self.stop_event.set()
+        if self.thread.is_alive():
+            self.thread.join()
+
+
+EXIT_RANK_LOST = 5
 
 
 def launched():
@@ -322,6 +423,11 @@ def compute_unit(scene, layout, unit, compute=None, on_point=None):
             rec = layout.record(res, x, time.perf_counter() - t)
         except Exception as exc:        # a failing point never takes the sweep down
             rec = layout.error_record(x, time.perf_counter() - t, f"{type(exc).__name__}: {exc}")
+        bad = _nan_outputs(rec) if rec["status"] == STATUS_CODE["ok"] else ""
+        if bad:                         # an "ok" that carries NaN is a failure, said so, never a value
+            rec["status"], rec["regime"] = STATUS_CODE["nonfinite"], REGIME_CODE["failed"]
+            rec["message"] = f"non-finite result ({bad}) though the integration ended ok" + \
+                ("; " + rec["message"] if rec["message"] else "")
         if note:
             rec["message"] = note + ("; " + rec["message"] if rec["message"] else "")
         records.append(rec)
@@ -334,6 +440,19 @@ def compute_unit(scene, layout, unit, compute=None, on_point=None):
     return records
 
 
+def _nan_outputs(rec):
+    """Names of a record's results that are NaN (or a non-finite final state). -inf exponents
+    are not among them: a tangent direction that collapses in finite time (both masses sticking
+    in the exact model) has exponent -inf."""
+    bad = []
+    if "x_final" in rec and not np.all(np.isfinite(rec["x_final"])):
+        bad.append("x_final")
+    for name in ("lambda_max", "spectrum", "stick_fraction", "averaged_time"):
+        if name in rec and np.any(np.isnan(np.asarray(rec[name], float))):
+            bad.append(name)
+    return ", ".join(bad)
+
+
 def run_chunk(scene, k, n, out, comm=None, schedule="counter", progress="auto", log_every=30.0,
               expect_ranks=None, compute=None, stream=None):
     """Compute chunk k of n of ``scene`` on the ranks of ``comm`` (default: ``world()``) and write
@@ -341,14 +460,27 @@ def run_chunk(scene, k, n, out, comm=None, schedule="counter", progress="auto", 
 
     Raises ``LaunchError`` before any work if the MPI world is not what the launcher started."""
     if schedule not in SCHEDULES:
-        from .errors import InputError
         raise InputError("--schedule", f"unknown schedule {schedule!r}", ", ".join(SCHEDULES))
     comm = comm or world()
     check_launch(comm, expect_ranks)
     t_start = time.perf_counter()
+    # sizes checked on rank 0 (its memory holds the chunk, its file system takes the file), before
+    # any work, and the verdict shared so that every rank stops alike
+    refusal = None
+    if comm.rank == 0:
+        try:
+            check_chunk_resources(scene, k, n, out)
+        except InputError as exc:
+            refusal = (exc.field, exc.problem, exc.allowed)
+    refusal = comm.bcast(refusal, root=0)
+    if refusal is not None:
+        if comm.rank != 0:          # rank 0 reports it, once
+            raise SystemExit(2)
+        raise InputError(*refusal)
     chunk = scene.chunk(k, n)
     layout = Layout(scene)
     counter = SharedCounter(comm) if comm.size > 1 else LocalCounter()
+    watchdog = PeerWatchdog(comm, comm.node_peers()).start() if comm.size > 1 else None
     stream = stream or sys.stderr
     prog = Progress(chunk.n_points, f"{scene.name} chunk {k}/{n}", progress if comm.rank == 0 else "none",
                     stream, log_every)
@@ -381,6 +513,10 @@ def run_chunk(scene, k, n, out, comm=None, schedule="counter", progress="auto", 
         raise
     gathered = comm.gather({"records": mine, "compute_s": compute_s, "cpu_s": cpu_s, "idle_s": t_all - t_done,
                             "units": len(mine)}, root=0)
+    # every rank has delivered its records: from here on a peer that exits has finished, not died
+    # (the window's collective free below keeps non-root ranks alive until rank 0 gets here)
+    if watchdog is not None:
+        watchdog.stop()
     counter.close()
     if comm.rank != 0:
         return None

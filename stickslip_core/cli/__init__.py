@@ -5,6 +5,8 @@ Each subcommand lives in its own module here with ``add_parser(subparsers)`` and
 """
 import argparse
 import importlib
+import os
+import re
 import sys
 
 from ..errors import InputError
@@ -12,12 +14,26 @@ from ..errors import InputError
 SUBCOMMANDS = ("point", "sweep", "merge", "render", "info", "bench")
 
 
+class Parser(argparse.ArgumentParser):
+    """argparse, with a usage error as one line (like every other error of the CLI), exit code 2,
+    and option values that start with a minus sign taken as values: ``--rtol -1e-6``, ``--x0
+    -0.1,0.2,0,0``, ``--transient -inf`` (argparse alone reads them as unknown options, since
+    only plain ``-1`` and ``-.5`` look like numbers to it; no option of ours starts with a digit)."""
+
+    def __init__(self, *args, **kw):
+        super().__init__(*args, **kw)
+        self._negative_number_matcher = re.compile(r"^-(\d|\.\d|inf|nan)", re.IGNORECASE)
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {' '.join(message.split())} (see {self.prog} --help)\n")
+
+
 def build_parser():
     from .. import __version__
-    parser = argparse.ArgumentParser(prog="stickslip", description="Bifurcation atlases of a two-degree-of-freedom "
+    parser = Parser(prog="stickslip", description="Bifurcation atlases of a two-degree-of-freedom "
                                      "stick-slip friction oscillator: points, sweeps, atlases, figures, benchmarks.")
     parser.add_argument("--version", action="version", version=f"stickslip {__version__}")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
     sub.required = True
     for name in SUBCOMMANDS:
         try:
@@ -33,14 +49,54 @@ def build_parser():
 
 
 
+def _quiet_hdf5_unraisable(unraisable, default=sys.unraisablehook):
+    """After a failed HDF5 write (a full disk) h5py reports every object it cannot release as an
+    "Exception ignored" traceback; the one-line error below says what happened."""
+    if "h5py" in repr(getattr(unraisable, "object", "")):
+        return
+    default(unraisable)
+
+
 def main(argv=None):
     parser = build_parser()
     args = parser.parse_args(argv)
+    sys.unraisablehook = _quiet_hdf5_unraisable
     try:
         return int(args._run(args) or 0)
     except InputError as exc:
-        print(f"stickslip {args.command}: error: {exc}", file=sys.stderr)
+        print(f"stickslip {args.command}: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2
+    except OSError as exc:
+        # the machine, not the input: a full disk, a read-only or vanished directory, file locks
+        print(f"stickslip {args.command}: error: {os_error_text(exc)}", file=sys.stderr)
+        if _hdf5_write_failed(exc):
+            # HDF5 keeps a file it could not close and crashes (SIGSEGV) when it terminates at exit;
+            # everything is reported and the temporary files are gone: leave without that
+            sys.stdout.flush()
+            sys.stderr.flush()
+            os._exit(1)
+        return 1
     except KeyboardInterrupt:
         print(f"stickslip {args.command}: interrupted", file=sys.stderr)
         return 130
+
+
+def os_error_text(exc):
+    """One line for an ``OSError``: the file, the reason, and for HDF5's refused file locks the
+    setting that turns them off."""
+    import errno
+    text = " ".join(str(exc).split())
+    if exc.filename and str(exc.filename) not in text:
+        text = f"{exc.filename}: {text}"
+    if exc.errno == errno.ENOSPC or "No space left" in text:
+        text += " -- the disk is full; files written before are intact (every file is written under a " \
+                "temporary name and renamed when complete)"
+    elif "unable to lock" in text.lower() or "file locking" in text.lower():
+        text += " -- HDF5 could not lock the file: another process has it open, or the file system " \
+                "refuses locks (NFS, Lustre); stickslip needs no locks: set HDF5_USE_FILE_LOCKING=FALSE " \
+                "(docs/reliability.md)"
+    return text
+
+
+def _hdf5_write_failed(exc):
+    return "h5py" in sys.modules and ("file write failed" in str(exc) or "Can't close file" in str(exc))

@@ -13,15 +13,15 @@ def add_parser(sub):
 
 
 def run(args):
-    from ..atlas import format_summary, open_atlas, summary
+    from ..atlas import HDF5_READ_ERRORS, check_atlas, format_summary, open_atlas, summary
     from ..errors import InputError
+    check_atlas(args.atlas)
     try:
-        ds = open_atlas(args.atlas)
-    except (OSError, ValueError) as exc:
-        raise InputError("ATLAS", f"cannot open {args.atlas!r}: {exc}", "an atlas written by stickslip merge") \
-            from None
-    with ds:
-        s = summary(ds)
+        with open_atlas(args.atlas) as ds:
+            s = summary(ds)
+    except HDF5_READ_ERRORS as exc:
+        raise InputError("ATLAS", f"cannot read {args.atlas!r} (damaged?): {' '.join(str(exc).split())[:300]}",
+                         "an atlas written by stickslip merge") from None
     if args.json:
         print(json.dumps(s))
     else:

@@ -52,14 +52,18 @@ def run(args):
             raise InputError("--formats", f"unknown format {fmt!r}", "png, pdf, svg")
     if not (args.dpi > 0):
         raise InputError("--dpi", f"must be > 0, got {args.dpi}", "> 0")
-    from ..atlas import check_atlas
+    from ..atlas import HDF5_READ_ERRORS, check_atlas
+
+    def open_checked(p, field):
+        check_atlas(p, field)
+        try:
+            return xr.open_dataset(p, engine="h5netcdf")
+        except HDF5_READ_ERRORS as exc:
+            raise InputError(field, f"cannot read {str(p)!r} (damaged?): {' '.join(str(exc).split())[:300]}",
+                             "an atlas written by stickslip merge") from None
     path = Path(args.atlas)
-    check_atlas(path, "ATLAS")
-    ds = xr.open_dataset(path, engine="h5netcdf")
-    overlay = None
-    if args.overlay:
-        check_atlas(args.overlay, "--overlay")
-        overlay = xr.open_dataset(args.overlay, engine="h5netcdf")
+    ds = open_checked(path, "ATLAS")
+    overlay = open_checked(args.overlay, "--overlay") if args.overlay else None
     n_swept = len(render.swept_dims(ds))
     names = wanted or [f for f in FIGURES if _applies(f, ds, n_swept)]
     out = Path(args.out)

@@ -1,0 +1,23 @@
+# stickslip: bifurcation atlases of a two-degree-of-freedom stick-slip oscillator.
+#
+#   snakemake --cores 2                                  # config/config.yaml, the laptop run
+#   snakemake --cores 2 --configfile config/test.yaml    # tiny grids, seconds
+#   snakemake --profile workflow/profiles/slurm          # on a SLURM cluster (docs/clusters.md)
+#
+# scene (YAML) -> chunks (MPI sweeps, named by content hash) -> atlas -> figures.
+# config/README.md describes the config; workflow/rules/ holds the rules.
+
+
+configfile: "config/config.yaml"
+
+
+include: "workflow/rules/common.smk"
+include: "workflow/rules/sweep.smk"
+include: "workflow/rules/gather.smk"
+include: "workflow/rules/render.smk"
+
+
+rule all:
+    input:
+        all_targets(),
+    default_target: True

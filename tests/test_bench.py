@@ -1,0 +1,113 @@
+"""Smoke test of the speed-against-error benchmarks (``stickslip bench point`` and
+``stickslip bench work-precision``) in their quick modes: they run through the CLI, write CSV
+files with the expected columns, finite values where a run succeeded, the figures and the docs
+page. No timing is asserted (the machine is shared); the physics checks are those of the
+reference: our DP5 and SciPy's DOP853 at rtol 1e-13 agree, and every successful run of the
+default method is close to the reference.
+"""
+import csv
+import math
+
+import pytest
+
+from stickslip_core.cli import main
+from stickslip_core.cli.bench import benchmarks_dir
+
+pytestmark = pytest.mark.skipif(benchmarks_dir() is None, reason="benchmarks/ is not in this tree")
+
+
+def _read(path):
+    with open(path, newline="") as fh:
+        r = csv.DictReader(fh)
+        return r.fieldnames, list(r)
+
+
+def _f(v):
+    return float(v) if v not in ("", None) else math.nan
+
+
+def _check_columns(path, expected):
+    fields, rows = _read(path)
+    assert list(fields) == list(expected), path
+    assert rows, f"{path} is empty"
+    return rows
+
+
+@pytest.fixture(scope="module")
+def outputs(tmp_path_factory):
+    d = tmp_path_factory.mktemp("bench")
+    assert main(["bench", "point", "--quick", "--out", str(d / "point")]) == 0
+    docs = d / "docs" / "performance.md"
+    assert main(["bench", "work-precision", "--quick", "--out", str(d / "wp"), "--write-docs", "--docs", str(docs),
+                 "--point-from", str(d / "point")]) == 0
+    return d
+
+
+def test_point_csv(outputs):
+    from stickslip_core.cli.bench import load, scripts
+    point = load(scripts()["point"])
+    d = outputs / "point"
+    kern = _check_columns(d / "point_kernels.csv", point.KERNEL_FIELDS)
+    for r in kern:
+        for k in ("rhs_ns", "jac_ns", "stage_ns", "stage_chain_ns", "step_ns", "arith_ns", "lean_step_ns",
+                  "step_over_bare"):
+            assert math.isfinite(_f(r[k])) and _f(r[k]) > 0, (k, r)
+    assert {r["system"] for r in kern} == {"stickslip", "lorenz"}
+    tim = _check_columns(d / "point_time.csv", point.TIME_FIELDS)
+    assert {r["m"] for r in tim} >= {"0", "1"}
+    for r in tim:
+        if r["status"] == "ok":
+            assert _f(r["cpu_s"]) > 0 and int(r["n_steps"]) > 0 and math.isfinite(_f(r["steps_per_s"]))
+    lad = _check_columns(d / "point_ladder.csv", point.LADDER_FIELDS)
+    assert {r["method"] for r in lad if r["solver"] == "scipy"} == {"RK45", "DOP853", "LSODA"}
+    dp5 = [r for r in lad if r["method"] == "dp5" and r["status"] == "ok"]
+    assert dp5
+    for r in dp5:
+        assert math.isfinite(_f(r["final_err"])) and math.isfinite(_f(r["cpu_s"]))
+        # the tighter DP5 runs agree with the reference (DP5 at 1e-13) to the tolerance's order
+        if _f(r["value"]) <= 1e-8:
+            assert _f(r["final_err"]) < 1e-3
+    rat = _check_columns(d / "point_ratio.csv", point.RATIO_FIELDS)
+    assert any(math.isfinite(_f(r["ratio"])) for r in rat if r["peer"] == "RK45" and r["ours"] == "dp5")
+    st = _check_columns(d / "point_startup.csv", point.STARTUP_FIELDS)
+    assert [int(r["returncode"]) for r in st] == [0, 0]
+
+
+def test_work_precision_csv(outputs):
+    from stickslip_core.cli.bench import load, scripts
+    wp = load(scripts()["work-precision"])
+    d = outputs / "wp"
+    runs = _check_columns(d / "wp_runs.csv", wp.RUN_FIELDS)
+    summ = _check_columns(d / "wp_summary.csv", wp.SUMMARY_FIELDS)
+    assert {r["case"] for r in runs} == set(wp.QUICK_CASES) == {r["case"] for r in summ}
+    solvers = {(r["solver"], r["method"]) for r in runs}
+    from stickslip_core.integrators import METHODS
+    for name in METHODS:                       # every registered method appears
+        assert ("ours", name) in solvers
+    for name in wp.SCIPY_METHODS:
+        assert ("scipy", name) in solvers
+    for r in runs:
+        if r["status"] == "ok":
+            assert math.isfinite(_f(r["cpu_s"])) and _f(r["cpu_s"]) > 0
+            assert math.isfinite(_f(r["lambda1"])) and math.isfinite(_f(r["lambda1_err"]))
+    for s in summ:
+        assert math.isfinite(_f(s["lambda1_ref"]))
+        # the two references (our DP5, SciPy's DOP853, both at rtol 1e-13) agree closely
+        assert _f(s["floor_lambda1"]) < 1e-6
+        assert math.isfinite(_f(s["rk45_ratio"])) and math.isfinite(_f(s["step_over_bare"]))
+        assert s["default_on_front"] in ("True", "False")
+    # the default settings' run exists and is accurate (rtol 1e-8 over a short horizon)
+    for case in wp.QUICK_CASES:
+        d_rows = [r for r in runs if r["case"] == case and r["default"] == "True"]
+        assert len(d_rows) == 1 and d_rows[0]["status"] == "ok"
+        assert _f(d_rows[0]["lambda1_err"]) < 1e-4
+    for case in wp.QUICK_CASES:
+        assert (d / f"wp_{case}.png").stat().st_size > 10_000
+
+
+def test_docs_page(outputs):
+    text = (outputs / "docs" / "performance.md").read_text()
+    assert text.startswith("# Performance: speed against error")
+    for needle in ("## Summary", "## Point benchmark", "Floors", "wp_lorenz.png"):
+        assert needle in text
+    assert (outputs / "docs" / "figures" / "wp_fig07.png").exists()

@@ -1,0 +1,46 @@
+# Figures: each figure of a scene from its atlas, and the paper's point figures.
+
+
+rule render:
+    """One figure of a scene (bifurcation, chaos_map, regime_map, period_map) in every format."""
+    input:
+        unpack(render_inputs),
+    output:
+        [f"{RESULTS}/{{scene}}/figures/{{figure}}.{fmt}" for fmt in FORMATS],
+    conda:
+        ENV
+    log:
+        f"{LOGS}/render/{{scene}}.{{figure}}.log",
+    params:
+        options=render_options,
+        outdir=lambda wildcards: f"{RESULTS}/{wildcards.scene}/figures",
+    shell:
+        "stickslip render {input.atlas} --out {params.outdir} --figures {wildcards.figure} "
+        "{params.options} > {log} 2>&1"
+
+
+rule point:
+    """One of the paper's point figures: `stickslip point` with all exponents and their
+    running history, the JSON result and the point's figures in results/NAME/."""
+    output:
+        json=f"{RESULTS}/{{point}}/point.json",
+        figures=[f"{RESULTS}/{{point}}/{fig}.{fmt}" for fig in POINT_FIGURES for fmt in ("png", "pdf")],
+    conda:
+        ENV
+    log:
+        f"{LOGS}/point/{{point}}.log",
+    params:
+        args=lambda wildcards: point_args(wildcards.point),
+        outdir=lambda wildcards: f"{RESULTS}/{wildcards.point}",
+    shell:
+        "stickslip point {params.args} --json --history --plot {params.outdir} > {output.json} 2> {log}"
+
+
+onsuccess:
+    figures = [f for name in SCENES for f in scene_figures(name)] + [
+        f for name in POINTS for f in point_outputs(name) if not f.endswith(".json")
+    ]
+    if figures:
+        shown = [f for f in figures if f.endswith(".png")] or figures
+        print(f"\nFigures ({len(figures)} files; the PNGs):\n  " + "\n  ".join(shown))
+        print(f"Atlases: {RESULTS}/SCENE/atlas.nc (summaries beside them); logs: {LOGS}/")
