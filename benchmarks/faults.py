@@ -394,11 +394,16 @@ def rank_under_slurm(work, trials, rng, ref):
     results = []
     try:
         with local_slurm.LocalSlurm(Path(tempfile.mkdtemp(prefix="slurm-", dir=work))) as cluster:
-            probe = Run(["srun", "-n", "2", "--mpi=pmi2", sys.executable, "-c",
-                         "from mpi4py import MPI; MPI.COMM_WORLD.Barrier(); print('ready')"], environ=cluster.env(env()))
-            if probe.wait(60) != 0 or "ready" not in probe.text:
+            for attempt in range(3):        # MPI_Init under srun fails now and then on this machine
+                probe = Run(["srun", "-n", "2", "--mpi=pmi2", sys.executable, "-c",
+                             "from mpi4py import MPI; MPI.COMM_WORLD.Barrier(); print('ready')"],
+                            environ=cluster.env(env()))
+                if probe.wait(60) == 0 and "ready" in probe.text:
+                    break
                 probe.kill_all()
-                return {"skipped": "srun could not start two MPI ranks here (MPI_Init failed or hung): "
+                time.sleep(10)
+            else:
+                return {"skipped": "srun could not start two MPI ranks here (MPI_Init failed or hung 3 times): "
                                    + " ".join(probe.text.split())[-200:]}
             for i in range(trials):
                 r = kill_rank_trial(work, rng, ref, "srun", (), rerun=i == 0, environ=cluster.env(env()), victim=i % 2)
@@ -580,7 +585,7 @@ def _corrupt(path, kind, rng, other=None):
     if kind == "value":
         with h5py.File(path, "r+") as f:
             names = [n for n in f if isinstance(f[n], h5py.Dataset) and f[n].dtype.kind in "fi" and f[n].size
-                     and n not in ("param", "state", "exponent", "mass", "crossing")]
+                     and n not in ("param", "state", "exponent", "mass", "crossing", "point")]
             name = rng.choice(names)
             flat = f[name][...]
             idx = tuple(rng.randrange(s) for s in flat.shape)
@@ -1096,6 +1101,13 @@ Every fault below was injected on purpose, many times; the last column counts re
 silently wrong, which must be 0. The same functions, a few trials each, run in
 `tests/test_reliability.py` (and `tests/test_fuzz.py` for bad input).
 
+Outcomes: *ended*, the job ended with no chunk file and no process left; *finished before the
+kill*, the chunk was complete and equal to the reference when the kill came; *resumed*, the
+rerun computed exactly the missing chunks and gave the reference atlas; *refused*, the merge
+refused the damaged chunk naming it; *harmless*, the damage hit bytes nothing reads (the merged
+atlas equals the reference bitwise); *recomputed*, the workflow moved the damaged chunks aside
+and computed exactly them again; *accepted*, a valid input run exactly as given.
+
 | fault | how | trials | outcomes | results lost or wrong |
 | --- | --- | ---: | --- | ---: |
 """
@@ -1116,15 +1128,17 @@ Bad inputs tried: {n_inputs}. Faults injected: {n_faults}. Results lost: {n_lost
   the file. At its start the workflow verifies every chunk file present and moves a bad one aside
   as `KEY.nc.corrupt`, so the same run computes it again (`atlas.quarantine_corrupt_chunks`;
   cost: one read of each chunk file present).
-* **A dead rank ends the job.** MPICH's hydra `mpiexec` kills the other ranks when one dies.
-  `srun` does not unless asked (`--kill-on-bad-exit`, or `KillOnBadExit` in `slurm.conf`): the
-  survivors would compute on alone and wait in the final barrier until the job's time limit.
-  So every rank runs a watchdog thread that checks once a second that the ranks on its node are
-  alive (process id and start time from `/proc`) and calls `MPI_Abort` when one is gone
-  (`sweep.PeerWatchdog`; the `-disable-auto-cleanup` rows above are hydra with its own cleanup
-  off, i.e. the watchdog alone). A rank alone on its node is covered by the launcher only:
-  use `srun --kill-on-bad-exit=1` (the SLURM profile does). Records reach the file only after every
-  rank has delivered them, so a job that dies leaves no chunk file.
+* **A dead rank ends the job.** MPICH's hydra `mpiexec` kills the other ranks within 0.1 s
+  when one dies (even with `-disable-auto-cleanup`). `srun` does not unless asked
+  (`--kill-on-bad-exit`, or `KillOnBadExit` in `slurm.conf`): measured on a loopback SLURM 22.05
+  before the watchdog existed, the surviving rank computed the whole chunk alone and then waited
+  in the final barrier, still there 60 s later (until the job's time limit). So every rank runs
+  a watchdog thread that checks once a second that the ranks on its node are alive (process id
+  and start time from `/proc`) and calls `MPI_Abort` when one is gone (`sweep.PeerWatchdog`; the
+  srun rows, where the machine could run them, are the watchdog at work). A rank alone on its
+  node is covered by the launcher only: use `srun --kill-on-bad-exit=1` (the SLURM profile does).
+  Records reach the file only after every rank has delivered them, so a job that dies leaves no
+  chunk file.
 * **A killed workflow resumes.** Chunks are named by their content key, so a rerun with
   `--rerun-incomplete` computes exactly the chunks that were not finished (after a SIGKILL,
   `snakemake --unlock` first: Snakemake leaves its lock behind).

@@ -23,8 +23,11 @@ the job's time limit (measured: benchmarks/faults.py). So every rank also runs a
 (``PeerWatchdog``) that checks once a second that the ranks sharing its node are still alive (by
 process id and start time, from /proc) and aborts the job (``MPI_Abort``) when one is gone; the
 chunk file is written only after every rank has delivered its records, so nothing that looks
-complete is left behind. Ranks on other nodes are covered by the launcher (``srun
---kill-on-bad-exit=1`` in the SLURM profile) and by the watchdogs of their own node.
+complete is left behind. Once the records are gathered only rank 0 works on (it writes the
+file); the other ranks then watch rank 0 alone and, should it vanish, leave at once: with
+success if the chunk file is there whole (rank 0 died after writing it), else aborting. Ranks
+on other nodes are covered by the launcher (``srun --kill-on-bad-exit=1`` in the SLURM
+profile) and by the watchdogs of their own node.
 
 Ranks that run out of work wait in a non-blocking barrier polled with growing sleeps, not in a
 spinning collective; then rank 0 gathers the records and writes the chunk file (so rank 0 holds
@@ -83,7 +86,7 @@ class SerialComm:
     def node_size(self):
         return 1
 
-    def barrier_nonspinning(self):
+    def barrier_nonspinning(self, check=None, check_every=0.5):
         pass
 
     def abort(self, code=1):
@@ -122,15 +125,20 @@ class MPIComm:
         local.Free()
         return n
 
-    def barrier_nonspinning(self):
-        """Wait for every rank without spinning a core: ``Ibarrier`` polled with growing sleeps."""
+    def barrier_nonspinning(self, check=None, check_every=0.5):
+        """Wait for every rank without spinning a core: ``Ibarrier`` polled with growing sleeps;
+        ``check()`` is called every ``check_every`` seconds meanwhile."""
         if self.size == 1:
             return
         req = self.comm.Ibarrier()
         delay = 1e-3
+        t_check = time.monotonic() + check_every
         while not req.Test():
             time.sleep(delay)
             delay = min(1.5 * delay, 0.05)
+            if check is not None and time.monotonic() > t_check:
+                check()
+                t_check = time.monotonic() + check_every
 
     def abort(self, code=1):
         self.comm.Abort(code)
@@ -160,8 +168,8 @@ def process_start(pid):
 
 class PeerWatchdog:
     """A daemon thread that checks every ``interval`` seconds that the given ranks of this node
-    (``node_peers``) still run, and on the first that is gone prints one line and calls
-    ``on_lost(rank, pid)`` (default: ``MPI_Abort`` of COMM_WORLD, which the launcher turns into
+    (``node_peers``) still run, and on the first that is gone calls ``on_lost(rank, pid)``
+    (default: one line on stderr and ``MPI_Abort`` of COMM_WORLD, which the launcher turns into
     the end of every rank). A thread, so that it acts while the main thread waits inside MPI (a
     blocking call releases the GIL); it cannot act while a point's kernel holds the GIL, at most
     one integration segment."""
@@ -191,14 +199,11 @@ class PeerWatchdog:
             lost = self.check()
             if lost and not self.stop_event.is_set():
                 self.lost = lost
-                self.stream.write(f"stickslip sweep: error: rank {lost[0]} (pid {lost[1]}) on this node ended "
-                                  f"before the chunk was done; aborting every rank (no chunk file is written; "
-                                  f"run the chunk again)\n")
-                self.stream.flush()
                 self.on_lost(*lost)
                 return
 
     def _abort(self, rank, pid):
+        report_lost(rank, pid, self.stream)
         self.mcomm.abort(EXIT_RANK_LOST)
 
     def stop(self):
@@ -208,6 +213,13 @@ class PeerWatchdog:
 
 
 EXIT_RANK_LOST = 5
+
+
+def report_lost(rank, pid, stream=None):
+    stream = stream or sys.stderr
+    stream.write(f"stickslip sweep: error: rank {rank} (pid {pid}) on this node ended before the chunk was done; "
+                 f"ending every rank (no chunk file is written; run the chunk again)\n")
+    stream.flush()
 
 
 def launched():
@@ -440,6 +452,23 @@ def compute_unit(scene, layout, unit, compute=None, on_point=None):
     return records
 
 
+def _check_root(comm, root, scene, k, n, out):
+    """Called while waiting for rank 0 to write the file: if rank 0 (on this node) is gone, exit 0
+    where it wrote the chunk whole (the file verifies and is this chunk), else abort the job."""
+    from .atlas import verify_chunk
+    if not root or process_start(root[0][1]) == root[0][2]:
+        return
+    try:
+        done = verify_chunk(out).get("chunk_key") == scene.chunk_key(k, n)
+    except Exception:                   # noqa: BLE001 -- anything short of a whole chunk
+        done = False
+    if done:
+        sys.stderr.flush()
+        os._exit(0)
+    report_lost(0, "?")
+    comm.abort(EXIT_RANK_LOST)
+
+
 def _nan_outputs(rec):
     """Names of a record's results that are NaN (or a non-finite final state). -inf exponents
     are not among them: a tangent direction that collapses in finite time (both masses sticking
@@ -513,13 +542,25 @@ def run_chunk(scene, k, n, out, comm=None, schedule="counter", progress="auto", 
         raise
     gathered = comm.gather({"records": mine, "compute_s": compute_s, "cpu_s": cpu_s, "idle_s": t_all - t_done,
                             "units": len(mine)}, root=0)
-    # every rank has delivered its records: from here on a peer that exits has finished, not died
-    # (the window's collective free below keeps non-root ranks alive until rank 0 gets here)
+    # every rank has delivered its records; only rank 0 works on (it writes the file)
+    root = [w for w in watchdog.peers if w[0] == 0] if watchdog is not None else []
     if watchdog is not None:
         watchdog.stop()
     counter.close()
     if comm.rank != 0:
+        # wait, sleeping, until rank 0 has written the file: were it to die meanwhile, this rank
+        # would otherwise wait for it in MPI_Finalize; it leaves at once instead, with success if
+        # the chunk was written whole
+        comm.barrier_nonspinning(check=lambda: _check_root(comm, root, scene, k, n, out))
         return None
+    try:
+        return _write_gathered(scene, chunk, k, n, out, comm, schedule, gathered, t_start, t_all)
+    finally:
+        comm.barrier_nonspinning()      # lets the other ranks go
+
+
+def _write_gathered(scene, chunk, k, n, out, comm, schedule, gathered, t_start, t_all):
+    """Rank 0: the gathered records in chunk order, written as the chunk file; the stats."""
     t_gathered = time.perf_counter()
     by_unit = {}
     for g in gathered:

@@ -209,23 +209,14 @@ def test_killed_run_resumes_computing_only_missing_chunks(tiny_run, tmp_path):
     assert differences(work / target, work_done / target) == []
 
 
-def test_chunks_two_scenes_share_are_computed_once(tmp_path):
-    cfg = yaml.safe_load(TEST_CONFIG.read_text())
-    twin = dict(cfg["scenes"]["fig28"], figures=["bifurcation"])
-    config = write_config(tmp_path / "twins.yaml", scenes={"fig28": cfg["scenes"]["fig28"], "fig28_twin": twin})
-    r = snakemake(tmp_path / "work", "-n", config=config)
-    jobs = jobs_run(r.stdout + r.stderr)
-    assert jobs["sweep"] == 2 and jobs["merge"] == 2, jobs
-
-
-def test_figures_decide_what_each_scene_computes(tmp_path):
-    """The scenes the sweeps would run (printed by a dry run): needs and settings from the
-    figures, the exact model for dry friction, the scene's own target_stderr kept."""
-    import shlex
+@pytest.fixture(scope="module")
+def dry_run(tmp_path_factory):
+    """A dry run (commands printed) of one scene per kind of figure, plus a twin of one."""
     cfg = yaml.safe_load(TEST_CONFIG.read_text())
     fig28, cmap = cfg["scenes"]["fig28"], cfg["scenes"]["chaos_map"]
     scenes = {
         "bif": dict(fig28, figures=["bifurcation"]),
+        "twin": dict(fig28, figures=["bifurcation"]),     # same points and settings as bif
         "lam": dict(cmap, figures=["chaos_map"]),
         "lam1d": dict(fig28, figures=["chaos_map"]),
         "reg": dict(cmap, figures=["regime_map"]),
@@ -233,15 +224,24 @@ def test_figures_decide_what_each_scene_computes(tmp_path):
         "dry": dict(fig28, figures=["bifurcation"], friction="dry"),
         "own": dict(cmap, figures=["chaos_map"], settings=dict(cmap["settings"], target_stderr=0.02)),
     }
-    config = write_config(tmp_path / "kinds.yaml", scenes=scenes, points=[])
-    r = snakemake(tmp_path / "work", "-n", "--printshellcmds", config=config)
+    tmp = tmp_path_factory.mktemp("dry")
+    config = write_config(tmp / "kinds.yaml", scenes=scenes, points=[])
+    r = snakemake(tmp / "work", "-n", "--printshellcmds", config=config)
+    return cfg, scenes, r.stdout + r.stderr
+
+
+def test_figures_decide_what_each_scene_computes(dry_run):
+    """The scenes the sweeps would run (printed by the dry run): needs and settings from the
+    figures, the exact model for dry friction, the scene's own target_stderr kept."""
+    import shlex
+    cfg, scenes, out = dry_run
     docs = {}
-    for piece in (r.stdout + r.stderr).split("Shell command: ")[1:]:
+    for piece in out.split("Shell command: ")[1:]:
         words = shlex.split(piece.split(" && ")[0])
         if words[:2] == ["printf", "%s"] and re.fullmatch(r".*/chunks/[0-9a-f]{20}\.yaml", words[-1]):
             doc = yaml.safe_load(words[2])
             docs[doc["name"]] = doc
-    assert set(docs) == set(scenes)
+    assert set(docs) == set(scenes) - {"twin"}          # twin's chunks are bif's
     assert docs["bif"]["needs"] == ["poincare"] and docs["bif"]["settings"]["stop_when_periodic"] is True
     assert docs["lam"]["needs"] == ["lambda_max"]
     assert docs["lam"]["settings"]["stop_when_periodic"] is False
@@ -253,6 +253,16 @@ def test_figures_decide_what_each_scene_computes(tmp_path):
     assert docs["dry"]["system"] == "stickslip_exact" and docs["dry"]["settings"]["method"] == "exact"
     assert docs["own"]["settings"]["target_stderr"] == 0.02
     assert all("title" not in d for d in docs.values())
+
+
+def test_chunks_two_scenes_share_are_computed_once(dry_run):
+    _, scenes, out = dry_run
+    jobs = jobs_run(out)
+    # bif and twin: 2 chunks in all; 1-D scenes of fig28's 4 points: 2 chunks each; the 3 x 3
+    # maps: 1 chunk each.
+    n_1d = sum(1 for n in scenes if n not in ("twin", "lam", "reg", "own"))
+    assert jobs["sweep"] == 2 * n_1d + 3, jobs
+    assert jobs["merge"] == len(scenes), jobs
 
 
 @pytest.mark.parametrize("change, field", [

@@ -105,6 +105,10 @@ SelectTypeParameters=CR_CPU
 ReturnToService=2
 # No slurmdbd: finished jobs must stay in squeue's view until the workflow has seen them.
 MinJobAge=3600
+# Job ids unique across restarts of this cluster: MPICH names its shared-memory segments after
+# the PMI job id, and a segment left in /dev/shm by a killed step poisons a later step with the
+# same id (MPI_Init fails, "Message truncated").
+FirstJobId={first_job_id}
 AccountingStorageType=accounting_storage/none
 JobAcctGatherType=jobacct_gather/none
 JobCompType=jobcomp/none
@@ -147,7 +151,8 @@ class LocalSlurm:
         host = socket.gethostname().split(".")[0]
         self.conf.write_text(SLURM_CONF.format(host=host, ctld_port=_free_port(), slurmd_port=_free_port(),
                                                munge_socket=self.munge_socket, dir=self.dir, cpus=self.cpus,
-                                               memory=self.memory_mb, node=self.node, partition=self.partition))
+                                               memory=self.memory_mb, node=self.node, partition=self.partition,
+                                               first_job_id=1000 + int.from_bytes(os.urandom(3), "little")))
         self._link_system_conf()
         self._spawn("slurmctld", [_which("slurmctld"), "-D", "-c", "-f", str(self.conf)])
         self._wait(lambda: self._query(["scontrol", "ping"]).find("UP") >= 0, timeout, "slurmctld")
