@@ -64,13 +64,13 @@ OUT_JSON = ROOT / "benchmarks" / "out" / "faults.json"
 DOCS = ROOT / "docs" / "reliability.md"
 END_WITHIN_S = 10.0         # a job with a dead rank must end within this time
 
-# Eight points of the tiny example map, long enough (about 1.5 s each on one core) that a
-# rank can be killed in the middle of the chunk.
+# Eight points of the tiny example map, long enough (about 1-5 s each on one core, with the
+# load) that a rank can be killed in the middle of the chunk.
 SLOW_SCENE = {
     "name": "slow_map", "system": "stickslip", "params": {"eps": 100.0}, "x0": [0.4, -0.56, -0.12, 0.12],
     "sweep": [{"param": "xi2", "linspace": [0.8, 1.6, 4]}, {"param": "gamma", "logspace": [0.03, 3.0, 2]}],
     "needs": ["regime", "lambda_max", "poincare", "stick_fraction"],
-    "settings": {"method": "dp5", "rtol": 1e-7, "atol": 1e-9, "transient": 50, "time": 6000, "n_history": 20,
+    "settings": {"method": "dp5", "rtol": 1e-7, "atol": 1e-9, "transient": 50, "time": 20000, "n_history": 20,
                  "max_poincare": 64},
 }
 
@@ -278,7 +278,7 @@ def kill_window(reference):
     if seconds is None or not seconds.exists():
         return 2.5, 5.0
     half = float(seconds.read_text()) / 2
-    return 2.0, 2.0 + 0.8 * half
+    return 1.0, 1.5 + 0.8 * half
 
 
 def sweep_command(scene_path, out, ranks=2, launcher="mpiexec", flags=()):
@@ -1155,15 +1155,15 @@ Bad inputs tried: {n_inputs}. Faults injected: {n_faults}. Results lost: {n_lost
   `benchmarks/faults.py` except the row "locking on" has it set. When a lock fails, the CLI's
   one-line error names the setting.
 * **One bad point never spoils an atlas.** A point's failure is its status with the reason
-  (`escaped`, `max_steps`, `step_underflow`, `nonfinite`, `max_wall`, `error`), its values the
-  fill values (NaN), regime `failed`; the other points are bitwise what they are alone. Besides
-  the integrator's own checks: an arithmetic exception inside the numba kernel (float division by
-  zero where the vector field overflows, e.g. alpha0 = 1e300 or xi1 = 1e-300 with dp5) becomes
-  status `nonfinite`; a result that claims `ok` but carries NaN becomes `nonfinite`; a Python
-  exception becomes `error` with its text. `max_steps` is checked on every step; `max_wall`
-  between integration segments (an averaging segment, time/n_history, and the transient is cut
-  into segments of that length when max_wall is set), so a point overshoots it by at most one
-  segment.
+  (`escaped`, `max_steps`, `step_underflow`, `nonfinite`, `max_wall`, `error`) and regime
+  `failed`; its values are what its integration reached (NaN where it produced none); the other
+  points are bitwise what they are alone. Besides the integrator's own checks: an arithmetic
+  exception inside the numba kernel (a float division by zero where the vector field overflows
+  float64, e.g. xi1 = 1e-300 with dp5) becomes status `nonfinite`; a result that claims `ok`
+  but carries NaN becomes `nonfinite`; a Python exception becomes `error` with its text.
+  `max_steps` is checked on every step; `max_wall` between calls of the kernel, which a set
+  limit cuts into pieces of time/n_history/20 (at least 1/2000 of transient + time), so a point
+  overshoots the limit by at most one piece (the max_wall row: 1 s allowed, {wall_used} used).
 * **Bad input is refused before any work, in one line naming the field and what is allowed**
   (`InputError`, exit code 2; argparse's usage errors are one line too). Absurd sizes are
   refused with an estimate (`atlas.estimate`: bytes per point from the layout, a lower bound of
@@ -1181,7 +1181,15 @@ Bad inputs tried: {n_inputs}. Faults injected: {n_faults}. Results lost: {n_lost
 
 * The watchdog sees the ranks of its own node only; a rank alone on a node that dies under an
   `srun` without `--kill-on-bad-exit` leaves the others waiting until the time limit.
-* A point's wall-clock limit cannot interrupt the numba kernel inside a segment.
+* After the chunk file is written, the ranks meet once more and finalize MPI: rank 0 killed in
+  that moment (milliseconds) can leave the others waiting in `MPI_Finalize` under an `srun`
+  without `--kill-on-bad-exit` (seen when killing it exactly as it prints "wrote ..."); the
+  chunk file is complete then, and the SLURM profile's `--kill-on-bad-exit=1` ends the step.
+* Failed points keep what their integration produced before it stopped (e.g. a partial
+  lambda_max of a point that hit max_steps): the status says they failed; filter by `status`
+  (or `regime != "failed"`) before using values.
+* A point's wall-clock limit cannot interrupt the numba kernel inside one piece; results of
+  a scene with max_wall set differ in the last bits from the same scene without (more step ends).
 * The chunk checksum does not cover the volatile attributes (timing, host, history).
 * A rank that crashes deterministically (a segfault in a kernel) fails its chunk on every rerun;
   the job's log says where.
@@ -1211,7 +1219,9 @@ def write_docs(results, seconds):
         text += "\n" + "\n".join(skipped) + "\n"
     absurd = "\n".join(f"* {name}: `{r.get('message', r['outcome'])}`"
                        for name, r in (results.get("input") or {}).get("absurd", {}).items()) or "(not run)"
-    text += DOC_BODY.format(n_inputs=n_inputs, n_faults=n_faults, n_lost=n_lost, absurd=absurd)
+    walls = [r["wall_s"] for r in (results.get("numerical") or {}).get("max_wall", []) if r["status"] == "max_wall"]
+    wall_used = f"{max(walls):.2f} s" if walls else "not measured"
+    text += DOC_BODY.format(n_inputs=n_inputs, n_faults=n_faults, n_lost=n_lost, absurd=absurd, wall_used=wall_used)
     DOCS.write_text(text)
     return DOCS
 
@@ -1238,7 +1248,7 @@ def main(argv=None):
         old = json.loads(OUT_JSON.read_text())
         results = {k: v for k, v in old["results"].items() if k not in only}
         before = old.get("seconds", {})
-        seconds = {k: v for k, v in before.items() if k in results} if isinstance(before, dict) else {}
+        seconds = {k: v for k, v in before.items() if k not in only} if isinstance(before, dict) else {}
     # the corrupt, disk and locking faults reuse the workflow's reference run
     steps = [("input", lambda: fault_input(args.examples)), ("numerical", lambda: fault_numerical(work / "numerical")),
              ("rank", lambda: fault_rank(work / "rank", trials, rng)),

@@ -11,7 +11,6 @@ import random
 import signal
 import subprocess
 import sys
-import threading
 import time
 from pathlib import Path
 
@@ -24,7 +23,7 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 import faults  # noqa: E402
 
 from stickslip_core.atlas import (check_atlas, merge_chunks, open_atlas, quarantine_corrupt_chunks,  # noqa: E402
-                                  remove_stale_tmp, verify_chunk, write_chunk)
+                                  remove_stale_tmp, verify_chunk)
 from stickslip_core.errors import InputError  # noqa: E402
 from stickslip_core.scene import Scene, load_scene  # noqa: E402
 from stickslip_core.sweep import PeerWatchdog, SerialComm, process_start, run_chunk  # noqa: E402
