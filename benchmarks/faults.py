@@ -829,8 +829,8 @@ NUMERICAL_SCENE = {
                "gamma": 0.2},
     "x0": [-0.1, 0.0, 0.2, 0.0],
     # beta2 < 0: the softening spring of the printed equation, whose orbit overflows float64 when
-    # escape_norm does not stop it; xi1 = 1e-300: a vector field beyond float64 (a division by zero
-    # inside the integrator); eps = 1e4: stiff sticking, many more steps than max_steps allows.
+    # escape_norm does not stop it; xi1 = 1e-300: a vector field at the edge of float64 (time scales
+    # of 1e-150: the steps shrink to that until the step limit); eps = 1e4: stiff sticking, many more steps than max_steps allows.
     "sweep": [{"param": "beta2", "values": [-0.5, 0.2]}, {"param": "xi1", "values": [1e-300, 0.1]},
               {"param": "eps", "values": [300.0, 1e4]}],
     "needs": ["lambda_max", "regime", "poincare", "stick_fraction"],
@@ -1156,10 +1156,10 @@ Bad inputs tried: {n_inputs}. Faults injected: {n_faults}. Results lost: {n_lost
   one-line error names the setting.
 * **One bad point never spoils an atlas.** A point's failure is its status with the reason
   (`escaped`, `max_steps`, `step_underflow`, `nonfinite`, `max_wall`, `error`) and regime
-  `failed`; its values are what its integration reached (NaN where it produced none); the other
-  points are bitwise what they are alone. Besides the integrator's own checks: an arithmetic
-  exception inside the numba kernel (a float division by zero where the vector field overflows
-  float64, e.g. xi1 = 1e-300 with dp5) becomes status `nonfinite`; a result that claims `ok`
+  `failed`; it reports no exponents (NaN), its Poincare points and counters are what its
+  integration reached; the other points are bitwise what they are alone. Besides the
+  integrator's own checks: an arithmetic exception inside the numba kernel (a float division
+  by zero) becomes status `nonfinite`; a result that claims `ok`
   but carries NaN becomes `nonfinite`; a Python exception becomes `error` with its text.
   `max_steps` is checked on every step; `max_wall` between calls of the kernel, which a set
   limit cuts into pieces of time/n_history/20 (at least 1/2000 of transient + time), so a point
@@ -1185,9 +1185,11 @@ Bad inputs tried: {n_inputs}. Faults injected: {n_faults}. Results lost: {n_lost
   that moment (milliseconds) can leave the others waiting in `MPI_Finalize` under an `srun`
   without `--kill-on-bad-exit` (seen when killing it exactly as it prints "wrote ..."); the
   chunk file is complete then, and the SLURM profile's `--kill-on-bad-exit=1` ends the step.
-* Failed points keep what their integration produced before it stopped (e.g. a partial
-  lambda_max of a point that hit max_steps): the status says they failed; filter by `status`
-  (or `regime != "failed"`) before using values.
+* Failed points (any status but `ok`) report no exponents (NaN, `null` in JSON) even where
+  the integration ran part of the way: a partial average is not lambda1, and a map must not
+  show it as one. Their Poincare points, `t_end`, counters and message are kept for diagnosis.
+  `max_steps` counts attempted steps, rejected ones included (as DifferentialEquations.jl's
+  `maxiters` does): a point whose steps are rejected over and over stops there too.
 * A point's wall-clock limit cannot interrupt the numba kernel inside one piece; results of
   a scene with max_wall set differ in the last bits from the same scene without (more step ends).
 * The chunk checksum does not cover the volatile attributes (timing, host, history).

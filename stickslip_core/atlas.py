@@ -625,24 +625,32 @@ def _one_line(exc, limit=200):
     return text if len(text) <= limit else text[:limit] + "..."
 
 
-def quarantine_corrupt_chunks(paths, log=None):
+def quarantine_corrupt_chunks(paths, log=None, dry_run=False):
     """Verify the chunk files among ``paths`` that exist; rename each one that fails to
     ``NAME.corrupt`` (kept for inspection) so that a workflow sees it missing and computes it
     again. Temporary files left by killed writers on this host are removed. Returns the list of
-    (path, reason) renamed. Cost: one read of every existing chunk."""
+    (path, reason) found unusable. ``dry_run``: report only, touch nothing (a dry run of the
+    workflow must not change the results directory). Cost: one read of every existing chunk."""
     bad = []
     for p in map(Path, paths):
-        remove_stale_tmp(p)
+        if not dry_run:
+            remove_stale_tmp(p)
         if not p.exists():
             continue
         try:
             verify_chunk(p)
         except InputError as exc:
             target = p.with_name(p.name + ".corrupt")
-            os.replace(p, target)
             bad.append((p, exc.problem))
+            if dry_run:
+                if log:
+                    log(f"chunk {p} is unusable; a real run moves it to {target.name} (and computes it "
+                        f"again where an atlas needs it): {exc.problem}")
+                continue
+            os.replace(p, target)
             if log:
-                log(f"chunk {p} is unusable, moved to {target.name} and computed again: {exc.problem}")
+                log(f"chunk {p} is unusable, moved to {target.name} (computed again where an atlas needs it): "
+                    f"{exc.problem}")
     return bad
 
 

@@ -4,7 +4,7 @@
 """
 import json
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -104,6 +104,13 @@ def compute_point(system, params=None, x0=None, settings=None):
     m = settings.exponents
     ex = exponents_from_run(run) if m > 0 else None
     reg = classify(run, ex, at_rest(run))
+    if ex is not None and run.status != "ok":
+        # A run that stopped early (escaped, max_steps, nonfinite, max_wall) has averaged over a
+        # part of the time it was asked for, at best: its exponents are not reported (NaN), so
+        # that a map of lambda1 never shows them as values; the convergence history keeps what
+        # was computed, for diagnosis.
+        nan = np.full(m, np.nan)
+        ex = replace(ex, values=nan, stderr=nan.copy(), kaplan_yorke=float("nan"), divergence_mean=float("nan"))
     n = run.system.dim
     T = run.averaged_time
     stick = run.stick_time / T if T > 0 else np.full(run.system.n_contacts, np.nan)

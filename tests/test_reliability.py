@@ -222,6 +222,8 @@ def test_damaged_chunks_are_refused_by_name_and_intact_ones_merge(chunks, tmp_pa
         with pytest.raises(InputError):
             verify_chunk(work[1])
         verify_chunk(work[0])
+        seen = quarantine_corrupt_chunks(work, dry_run=True)      # a dry run reports, moves nothing
+        assert [m[0] for m in seen] == [work[1]] and work[1].exists()
         moved = quarantine_corrupt_chunks(work)
         assert [m[0] for m in moved] == [work[1]] and (work[1].parent / (work[1].name + ".corrupt")).exists()
         assert work[0].exists() and not work[1].exists()
@@ -359,8 +361,8 @@ def test_hdf5_file_locking_can_be_switched_off(chunks, tmp_path):
 # --------------------------------------------------------------------------- numerical faults
 
 def test_numerical_faults_are_contained_and_flagged_with_their_reason(tmp_path):
-    """One chunk pair with: a float64 overflow (softening spring, no escape bound), a division
-    by zero inside the integrator (xi1 = 1e-300), the step limit, a Python exception and a
+    """One chunk pair with: a float64 overflow (softening spring, no escape bound), a vector
+    field at the edge of float64 (xi1 = 1e-300), the step limit, a Python exception and a
     result that claims ok but carries NaN. Each flagged with its reason and regime failed; the
     point that works is bitwise what it is alone."""
     from stickslip_core.point import compute_point
@@ -380,11 +382,16 @@ def test_numerical_faults_are_contained_and_flagged_with_their_reason(tmp_path):
     key = lambda d: (d["beta2"], d["xi1"], d["eps"])  # noqa: E731
     assert status[(0.2, 0.1, 300.0)] == "ok"
     assert status[(-0.5, 0.1, 300.0)] in ("step_underflow", "nonfinite", "escaped")        # overflow
-    assert status[(0.2, 1e-300, 300.0)] == "nonfinite" and "ZeroDivisionError" in message[(0.2, 1e-300, 300.0)]
+    # xi1 = 1e-300: time scales of 1e-150; the steps shrink to that and the step limit ends it
+    assert status[(0.2, 1e-300, 300.0)] in ("nonfinite", "max_steps", "step_underflow")
     assert status[(0.2, 0.1, 1e4)] == "max_steps" and "max_steps=50000" in message[(0.2, 0.1, 1e4)]
     assert status[key(injected["raise"])] == "error" and "MemoryError: injected" in message[key(injected["raise"])]
     assert status[key(injected["nan"])] == "nonfinite" and "non-finite result" in message[key(injected["nan"])]
     assert all(message[k] for k, s in status.items() if s != "ok")
+    with open_atlas(atlas) as ds:     # failed points report no exponents (docs/reliability.md)
+        failed = ds.status.values != "ok"
+        assert failed.any() and np.all(np.isnan(ds.lambda_max.values[failed]))
+        assert np.all(np.isfinite(ds.lambda_max.values[~failed]))
 
 
 def test_max_wall_stops_a_point_inside_a_sweep_within_its_limit(tmp_path):
@@ -399,3 +406,16 @@ def test_max_wall_stops_a_point_inside_a_sweep_within_its_limit(tmp_path):
         assert str(stiff.regime.values) == "failed"
         cheap = ds.sel(eps=30.0).squeeze()
         assert str(cheap.status.values) in ("ok", "max_wall")
+
+
+def test_a_start_beyond_float64_or_the_escape_bound_is_flagged_before_stepping():
+    """x0 beyond escape_norm: escaped with no step taken; f(x0) overflowing float64 (y1^3 at
+    y1 = 1e110): status nonfinite from the kernel's own checks (not an exception), no exponents."""
+    from stickslip_core.point import compute_point
+    from stickslip_core.settings import Settings
+    r = compute_point("stickslip", {}, [2e4, 0.0, 0.0, 0.0], Settings(time=10, transient=0, exponents=1))
+    assert r.status == "escaped" and r.stats["n_steps"] == 0 and "escape_norm" in r.message
+    r = compute_point("stickslip", {}, [1e110, 0.0, 0.0, 0.0],
+                      Settings(time=10, transient=0, exponents=1, escape_norm=1e300))
+    assert r.status == "nonfinite" and "Error" not in r.message and np.isnan(r.exponents).all()
+    assert r.regime == "failed"

@@ -29,6 +29,9 @@ from .rosenbrock import ros_step
 from .variational import extended_rhs, tangent_rhs
 
 _EPS_T = 4.0 * 2.220446049250313e-16
+# Smallest step at t = 0 (where eps |t| vanishes): repeated rejections would otherwise shrink h
+# to zero and loop until max_steps.
+_H_TINY = 1e-300
 
 
 @nb.njit(cache=True)
@@ -42,6 +45,10 @@ def _initial_step(sid, p, z, K0, n, q, rtol, atol, hmax, work, f1):
         d1 += (K0[i] / sc) ** 2
     d0 = math.sqrt(d0 / n)
     d1 = math.sqrt(d1 / n)
+    if not (math.isfinite(d0) and math.isfinite(d1)):
+        # f(x0) (or x0) is not finite in float64: any positive step will do, the first step
+        # is then non-finite and the driver's rejections end the run with status nonfinite.
+        return min(1e-6, hmax)
     h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
     h0 = min(h0, hmax)
     for i in range(n):
@@ -52,6 +59,8 @@ def _initial_step(sid, p, z, K0, n, q, rtol, atol, hmax, work, f1):
         sc = atol + rtol * abs(z[i])
         d2 += ((f1[i] - K0[i]) / sc) ** 2
     d2 = math.sqrt(d2 / n) / h0
+    if not math.isfinite(d2):
+        return h0
     if max(d1, d2) <= 1e-15:
         h1 = max(1e-6, h0 * 1e-3)
     else:
@@ -197,6 +206,7 @@ def advance(sid, p, A, b, c, e, P, q, cfg, icfg, z, t0, t1, accumulate, acc, poi
     z_new = np.empty(N)
     z_tmp = np.empty(N)
     err = np.empty(N)
+    f = np.empty(N)              # scratch for one evaluation (no row views in the loop)
     J = np.zeros((n, n))
     W = np.empty((s + 1, N))     # Rosenbrock stage increments
     LU = np.empty((n, n))
@@ -205,6 +215,11 @@ def advance(sid, p, A, b, c, e, P, q, cfg, icfg, z, t0, t1, accumulate, acc, poi
     counts = np.zeros(2, dtype=np.int64)  # rhs, jac evaluations in this call
 
     z[N - 1] = 0.0
+    big = 0.0
+    for r in range(n):
+        big = max(big, abs(z[r]))
+    if not big <= escape:       # a start beyond the bound (or not finite) has escaped already
+        return (L.ESCAPED if big > escape else L.NONFINITE), t0
     counts[1] += extended_rhs(sid, p, z, n, m, need_div, K[0], J)
     counts[0] += 1
     if ctrl == L.CTRL_FIXED:
@@ -230,12 +245,12 @@ def advance(sid, p, A, b, c, e, P, q, cfg, icfg, z, t0, t1, accumulate, acc, poi
             h_try = t1 - t
         else:
             h_try = h
-        if h_try < max(cfg[L.H_MIN], _EPS_T * abs(t)) and not final:
+        if h_try < max(cfg[L.H_MIN], _EPS_T * abs(t), _H_TINY) and not final:
             status = L.NONFINITE if last_nonfinite else L.STEP_UNDERFLOW
             break
 
         if family == L.FAMILY_ERK:
-            erk_step(sid, p, z, h_try, A, b, e, n, m, need_div, K, z_new, z_tmp, err, J, counts)
+            erk_step(sid, p, z, h_try, A, b, e, n, m, need_div, K, z_new, z_tmp, err, J, counts, f)
         else:
             ros_step(sid, p, z, h_try, A, b, c, e, n, m, need_div, K, W, z_new, z_tmp, err, J, LU, piv, counts)
             stats[L.N_DECOMP] += 1
@@ -275,7 +290,7 @@ def advance(sid, p, A, b, c, e, P, q, cfg, icfg, z, t0, t1, accumulate, acc, poi
         if sec_k >= 0 and accumulate:
             _sections(sec_k, sec_c, sec_dir, t, h_try, z, z_new, K, s, P, n, poinc, stats)
         if accumulate:
-            nc = sysk.slip_velocities(sid, z_new[:n], p, w)
+            nc = sysk.slip_velocities(sid, z_new, p, w)
             for i in range(nc):
                 if abs(w[i]) < stick_thr:
                     acc[L.ACC_STICK0 + i] += h_try
@@ -294,7 +309,9 @@ def advance(sid, p, A, b, c, e, P, q, cfg, icfg, z, t0, t1, accumulate, acc, poi
             if not orthonormalise(z, n, m, acc, accumulate):
                 status = L.NONFINITE
                 break
-            tangent_rhs(J, z, n, m, K[0])   # J is the Jacobian at z (last evaluation)
+            tangent_rhs(J, z, n, m, f)      # J is the Jacobian at z (last evaluation)
+            for r in range(n, n + n * m):
+                K[0, r] = f[r]
         if ctrl != L.CTRL_FIXED:
             h = h_try * fac if not final else max(h, h_try * fac)
     if accumulate:

@@ -3,33 +3,53 @@
 Convention shared with every step family (so that the driver, the dense output and the
 sections never depend on the method): on entry K[0] = F(z); on exit z_new holds the
 proposed solution, K[1..s-1] the stages, K[s] = F(z_new) (the Jacobian work array then holds
-J at z_new's state) and err the embedded error estimate h * sum_j e_j K_j.
+J at z_new's state) and err the embedded error estimate h * sum_j e_j K_j. f is scratch of
+z's size (the stages are evaluated into it and copied into K: see ``variational``).
+
+The stage sums run stage-outer, component-inner: each inner loop is a contiguous axpy over
+the extended state that the compiler vectorises, and zero coefficients of the tableau (a
+third of DP5's) cost nothing. Component-outer order (one dot product over j per component)
+measured 1.2-2.4x slower on the step arithmetic (benchmarks/point.py, part A).
 """
 import numba as nb
 
-from .variational import extended_rhs
+from .variational import extended_rhs_row
 
 
 @nb.njit(cache=True)
-def erk_step(sid, p, z, h, A, b, e, n, m, need_div, K, z_new, z_tmp, err, J, stats_rhs_jac):
+def _combine(z, h, coef, row, K, n_terms, out):
+    """out = z + h * sum_{j < n_terms} coef[row, j] K[j] (skipping zero coefficients)."""
+    N = z.size
+    for r in range(N):
+        out[r] = z[r]
+    for j in range(n_terms):
+        a = h * coef[row, j]
+        if a != 0.0:
+            for r in range(N):
+                out[r] += a * K[j, r]
+
+
+@nb.njit(cache=True)
+def erk_step(sid, p, z, h, A, b, e, n, m, need_div, K, z_new, z_tmp, err, J, stats_rhs_jac, f):
     s = b.size
     N = z.size
+    n_jac = 0
     for i in range(1, s):
-        for r in range(N):
-            acc = 0.0
-            for j in range(i):
-                acc += A[i, j] * K[j, r]
-            z_tmp[r] = z[r] + h * acc
-        stats_rhs_jac[1] += extended_rhs(sid, p, z_tmp, n, m, need_div, K[i], J)
+        _combine(z, h, A, i, K, i, z_tmp)
+        n_jac += extended_rhs_row(sid, p, z_tmp, n, m, need_div, K, i, f, J)
     for r in range(N):
-        acc = 0.0
-        for j in range(s):
-            acc += b[j] * K[j, r]
-        z_new[r] = z[r] + h * acc
-    stats_rhs_jac[1] += extended_rhs(sid, p, z_new, n, m, need_div, K[s], J)
+        z_new[r] = z[r]
+        err[r] = 0.0
+    for j in range(s):
+        a = h * b[j]
+        if a != 0.0:
+            for r in range(N):
+                z_new[r] += a * K[j, r]
+    n_jac += extended_rhs_row(sid, p, z_new, n, m, need_div, K, s, f, J)
+    for j in range(s + 1):
+        a = h * e[j]
+        if a != 0.0:
+            for r in range(N):
+                err[r] += a * K[j, r]
     stats_rhs_jac[0] += s
-    for r in range(N):
-        acc = 0.0
-        for j in range(s + 1):
-            acc += e[j] * K[j, r]
-        err[r] = h * acc
+    stats_rhs_jac[1] += n_jac

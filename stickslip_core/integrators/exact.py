@@ -74,7 +74,7 @@ from ..systems import stickslip_exact as sx
 from . import layout as L
 from .control import error_norm, pi_factor
 from .dense import dense_component, dense_state
-from .driver import _locate, _sections, orthonormalise
+from .driver import _EPS_T, _H_TINY, _locate, _sections, orthonormalise
 from .tableaus import DP5
 from .variational import tangent_rhs
 
@@ -84,7 +84,6 @@ _E = np.ascontiguousarray(DP5.e)
 _P = np.ascontiguousarray(DP5.P, dtype=np.float64)
 _Q = float(min(DP5.order, DP5.error_order) + 1)
 
-_EPS_T = 4.0 * 2.220446049250313e-16
 _GOLD = 0.3819660112501051          # 2 - golden ratio
 _NO_EVENT = 2.0
 _N_STATE = 4
@@ -459,7 +458,7 @@ def _advance(A, b, e, P, q, p, cfg, icfg, z, t0, t1, accumulate, acc, poinc, sta
             h = min(h, hmax)
         final = h >= t1 - t
         h_try = t1 - t if final else h
-        if h_try < max(cfg[L.H_MIN], _EPS_T * abs(t)) and not final:
+        if h_try < max(cfg[L.H_MIN], _EPS_T * abs(t), _H_TINY) and not final:
             status = L.NONFINITE if last_nonfinite else L.STEP_UNDERFLOW
             break
         n_ctl = n * (1 + live) if tan_err else n

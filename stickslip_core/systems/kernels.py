@@ -16,7 +16,7 @@ STICKSLIP_EXACT = 3  # event-driven: its own kernel (integrators.exact), no bran
 HARMONIC = 4  # 3 is the exact stick-slip model, which has its own kernel
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def rhs(sid, x, p, out):
     """out[:] = f(x; p)."""
     if sid == STICKSLIP:
@@ -29,7 +29,7 @@ def rhs(sid, x, p, out):
         hyperrossler.rhs(x, p, out)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def jac(sid, x, p, J):
     """J[:, :] = df/dx (x; p), analytic."""
     if sid == STICKSLIP:

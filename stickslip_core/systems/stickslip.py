@@ -32,13 +32,13 @@ N_CONTACTS = 2
 _TWO_OVER_PI = 2.0 / math.pi
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True)
 def friction(w, eps, gamma):
     """Smoothed friction law f(w) = (2/pi) arctan(eps w) / (1 + gamma |w|)."""
     return _TWO_OVER_PI * math.atan(eps * w) / (1.0 + gamma * abs(w))
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True)
 def friction_slope(w, eps, gamma):
     """f'(w) = (2/pi) [eps / ((1+eps^2 w^2)(1+gamma|w|)) - arctan(eps w) gamma sgn(w) / (1+gamma|w|)^2]."""
     d = 1.0 + gamma * abs(w)
@@ -46,7 +46,7 @@ def friction_slope(w, eps, gamma):
     return _TWO_OVER_PI * (eps / ((1.0 + (eps * w) ** 2) * d) - math.atan(eps * w) * gamma * sgn / (d * d))
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True)
 def friction_curvature(w, eps, gamma):
     """f''(w) = (2/pi) [A''/d - 2 A' gamma sgn(w) / d^2 + 2 A gamma^2 / d^3] with A = arctan(eps w),
     A' = eps / (1+eps^2 w^2), A'' = -2 eps^3 w / (1+eps^2 w^2)^2, d = 1 + gamma |w|.

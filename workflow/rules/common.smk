@@ -329,8 +329,10 @@ def all_targets():
 
 # A chunk file truncated or altered after it was written (a full disk, a failing disk or file
 # system) fails its content checksum: it is moved aside as KEY.nc.corrupt, so that this very run
-# computes it again (stickslip_core.atlas.quarantine_corrupt_chunks; docs/reliability.md).
+# computes it again (stickslip_core.atlas.quarantine_corrupt_chunks; docs/reliability.md). A dry
+# run (-n) only reports such files: it must leave the results directory as it found it.
 if workflow.is_main_process:
     from stickslip_core.atlas import quarantine_corrupt_chunks
 
-    quarantine_corrupt_chunks([chunk_path(_key) for _key in CHUNKS], log=print)
+    quarantine_corrupt_chunks([chunk_path(_key) for _key in CHUNKS], log=print,
+                              dry_run=bool(workflow.output_settings.dryrun))
