@@ -57,12 +57,17 @@ class OurMethod:
     """A method of ours with its knob: ``kind`` is rtol, h or delta; ``exact`` runs the
     event-driven Filippov model (system ``stickslip_exact``), a different model."""
 
-    def __init__(self, name, kind, order, exact=False):
-        self.name, self.kind, self.order, self.exact = name, kind, order, exact
+    def __init__(self, name, kind, order, exact=False, h_max=None):
+        self.name, self.kind, self.order, self.exact, self.h_max = name, kind, order, exact, h_max
+        # h_max None: the settings' default (0.1); a variant with another largest step is
+        # reported under its own label
+        self.label = name if h_max is None else f"{name} (h_max {h_max:g})"
 
     def settings(self, value, T, m, section, transient=0.0, max_wall=0.0):
         kw = dict(method=self.name, transient=transient, time=T, exponents=m, section=section,
                   n_history=4, n_batches=2, max_steps=MAX_STEPS, max_poincare=MAX_POINCARE, max_wall=max_wall)
+        if self.h_max is not None:
+            kw["h_max"] = self.h_max
         if self.kind == "h":
             kw.update(h=value, rtol=1e-8, atol=1e-10)
         else:
@@ -71,7 +76,7 @@ class OurMethod:
         return Settings(**kw).validated()
 
     def __repr__(self):
-        return f"OurMethod({self.name!r}, {self.kind})"
+        return f"OurMethod({self.label!r}, {self.kind})"
 
 
 def our_methods():

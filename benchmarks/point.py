@@ -69,6 +69,7 @@ SCIPY_METHODS = ("RK45", "DOP853", "LSODA")
 SCIPY_LADDER = {"RK45": [10.0 ** -k for k in range(3, 11)], "DOP853": [10.0 ** -k for k in range(4, 13)],
                 "LSODA": [10.0 ** -k for k in range(4, 12)]}
 REF_RTOL = 1e-13
+H_MAX_FREE = 1e3        # longer than every horizon here: no limit on the step, as solve_ivp's default
 
 KERNEL_FIELDS = ("system", "m", "rhs_ns", "jac_ns", "stage_ns", "stage_chain_ns", "bare_step_ns", "bare_step_chain_ns",
                  "arith_ns", "arith_vec_ns", "lean_step_ns", "step_ns", "step_over_bare", "step_over_bare_chain",
@@ -179,6 +180,9 @@ def _errors(res, ref):
 def ladder_rows(quick, repeats):
     rows, refs = [], {}
     ours = [m for m in bc.our_methods() if not m.exact]
+    # DP5 with the step-size freedom solve_ivp has by default (max_step = inf): our default
+    # h_max = 0.1 keeps sections and stick times resolved and costs steps in slow phases
+    ours.append(bc.OurMethod("dp5", "rtol", 5, h_max=H_MAX_FREE))
     for name, (system, params, horizon, qh) in CASES.items():
         T = qh if quick else horizon
         dp5 = next(m for m in ours if m.name == "dp5")
@@ -194,7 +198,7 @@ def ladder_rows(quick, repeats):
                     vals, lambda v, meth=meth: bc.run_ours(meth, system, params, None, T, 0, "", v),
                     repeats=reps, min_total=tot):
                 fe, pe = _errors(res, ref)
-                rows.append(dict(case=name, solver="ours", method=meth.name, knob=meth.kind, value=v, horizon=T,
+                rows.append(dict(case=name, solver="ours", method=meth.label, knob=meth.kind, value=v, horizon=T,
                                  cpu_s=cpu, wall_s=wall, n_repeat=nrep, n_steps=res["n_steps"], n_rhs=res["n_rhs"],
                                  final_err=fe, poincare_err=pe, n_crossings=len(res["poincare"]),
                                  n_crossings_ref=len(ref["poincare"]), status=res["status"]))
@@ -221,7 +225,9 @@ def ratio_rows(ladder, refs):
 
             def pts(sel):
                 return ([max(r[metric], 0.0) for r in sel], [r["cpu_s"] for r in sel])
+            free = bc.OurMethod("dp5", "rtol", 5, h_max=H_MAX_FREE).label
             ours_sets = {"dp5": pts([r for r in rows if r["solver"] == "ours" and r["method"] == "dp5"]),
+                         free: pts([r for r in rows if r["solver"] == "ours" and r["method"] == free]),
                          "ours (all methods)": pts([r for r in rows if r["solver"] == "ours"])}
             for peer in SCIPY_METHODS:
                 p = pts([r for r in rows if r["solver"] == "scipy" and r["method"] == peer])

@@ -19,7 +19,7 @@ FAC_MAX = 10.0      # largest growth per step
 PI_BETA = 0.04      # Gustafsson's PI term as in DOPRI5
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def error_norm(err_vec, z_old, z_new, n_controlled, rtol, atol):
     s = 0.0
     for i in range(n_controlled):
@@ -29,7 +29,7 @@ def error_norm(err_vec, z_old, z_new, n_controlled, rtol, atol):
     return math.sqrt(s / n_controlled)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def pi_factor(err, err_old, q, accepted):
     """Step factor h_new/h of the PI controller (Gustafsson 1991; Hairer & Wanner's DOPRI5).
 
@@ -46,7 +46,7 @@ def pi_factor(err, err_old, q, accepted):
     return min(FAC_MAX, max(FAC_MIN, fac))
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def paper_factor(increment, delta):
     """The paper's rule, Eqs. (11)-(12): h_new = 0.95 h (delta/dy)^0.25 if dy < delta (accept),
     else 0.95 h (delta/dy)^0.2 (reject and redo). dy is the largest change of a state

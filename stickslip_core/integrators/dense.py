@@ -8,7 +8,7 @@ error O(h^4) (enough for RK4, the paper's scheme and the Rosenbrock methods).
 import numba as nb
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def dense_component(i, theta, h, z0, z1, K, s, P):
     """Component i of the interpolant at theta in [0, 1]. K[0] = f(y0), K[s] = f(y1)."""
     if P.shape[0] == 0:
@@ -27,7 +27,7 @@ def dense_component(i, theta, h, z0, z1, K, s, P):
     return z0[i] + h * acc
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def dense_state(theta, h, z0, z1, K, s, P, n, out):
     for i in range(n):
         out[i] = dense_component(i, theta, h, z0, z1, K, s, P)

@@ -34,7 +34,7 @@ _EPS_T = 4.0 * 2.220446049250313e-16
 _H_TINY = 1e-300
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def _initial_step(sid, p, z, K0, n, q, rtol, atol, hmax, work, f1):
     """Starting step of Hairer et al. (1993, II.4) from the state part."""
     d0 = 0.0
@@ -68,7 +68,7 @@ def _initial_step(sid, p, z, K0, n, q, rtol, atol, hmax, work, f1):
     return min(100.0 * h0, h1, hmax)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def _locate(k, c, ta, tb, ga, gb, h, z0, z1, K, s, P):
     """Root of the interpolant's component k minus c in [ta, tb] (Illinois method)."""
     side = 0
@@ -91,7 +91,7 @@ def _locate(k, c, ta, tb, ga, gb, h, z0, z1, K, s, P):
     return tr
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def _record(theta, t, h, z0, z1, K, s, P, n, poinc, stats):
     stats[L.N_CROSSINGS] += 1
     j = stats[L.N_STORED]
@@ -101,7 +101,7 @@ def _record(theta, t, h, z0, z1, K, s, P, n, poinc, stats):
         stats[L.N_STORED] = j + 1
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def _wanted(ga, gb, direction):
     if direction == L.DIR_DOWN:
         return ga > 0.0 and gb <= 0.0
@@ -110,7 +110,7 @@ def _wanted(ga, gb, direction):
     return (ga > 0.0 and gb <= 0.0) or (ga < 0.0 and gb >= 0.0)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def _turning_point(g0, g1, d0, d1):
     """theta in (0, 1) where the cubic Hermite fit through (g0, d0), (g1, d1) is stationary
     (d0 * d1 < 0 guarantees one root of its derivative in the interval)."""
@@ -127,7 +127,7 @@ def _turning_point(g0, g1, d0, d1):
     return 0.5 * (lo + hi)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def _sections(k, c, direction, t, h, z0, z1, K, s, P, n, poinc, stats):
     g0 = z0[k] - c
     g1 = z1[k] - c
@@ -148,7 +148,7 @@ def _sections(k, c, direction, t, h, z0, z1, K, s, P, n, poinc, stats):
         _record(theta, t, h, z0, z1, K, s, P, n, poinc, stats)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def orthonormalise(z, n, m, acc, accumulate):
     """Modified Gram-Schmidt on the tangent vectors in z; adds log r_kk to acc[ACC_LOG0 + k].
     Returns False if a vector has collapsed to zero or is not finite."""
@@ -186,6 +186,31 @@ def advance(sid, p, A, b, c, e, P, q, cfg, icfg, z, t0, t1, accumulate, acc, poi
     controller state, all updated in place.
     """
     n = poinc.shape[1] - 1
+    s = b.size
+    N = z.size
+    K = np.empty((s + 1, N))
+    z_new = np.empty(N)
+    z_tmp = np.empty(N)
+    err = np.empty(N)
+    f = np.empty(N)              # scratch for one evaluation
+    J = np.zeros((n, n))
+    W = np.empty((s + 1, N))     # Rosenbrock stage increments
+    LU = np.empty((n, n))
+    piv = np.empty(n, dtype=np.int64)
+    w = np.empty(2)
+    counts = np.zeros(2, dtype=np.int64)  # rhs, jac evaluations in this call
+    return _advance(sid, p, A, b, c, e, P, q, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats, cstate,
+                    K, z_new, z_tmp, err, f, J, W, LU, piv, w, counts)
+
+
+@nb.njit(cache=True, _nrt=False)
+def _advance(sid, p, A, b, c, e, P, q, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats, cstate,
+             K, z_new, z_tmp, err, f, J, W, LU, piv, w, counts):
+    """The loop of ``advance`` on the work arrays it allocated. Compiled without numba's
+    reference counting (``_nrt=False``), as is everything it calls: it allocates nothing, and
+    the atomic increments and decrements of the arrays' reference counts at every call and view
+    took a quarter of a DP5 step on the stick-slip model (perf: NRT_incref/NRT_decref 26%)."""
+    n = poinc.shape[1] - 1
     m = icfg[L.N_TANGENT]
     family = icfg[L.FAMILY]
     ctrl = icfg[L.CONTROLLER]
@@ -201,18 +226,6 @@ def advance(sid, p, A, b, c, e, P, q, cfg, icfg, z, t0, t1, accumulate, acc, poi
     escape = cfg[L.ESCAPE_NORM]
     s = b.size
     N = z.size
-
-    K = np.empty((s + 1, N))
-    z_new = np.empty(N)
-    z_tmp = np.empty(N)
-    err = np.empty(N)
-    f = np.empty(N)              # scratch for one evaluation (no row views in the loop)
-    J = np.zeros((n, n))
-    W = np.empty((s + 1, N))     # Rosenbrock stage increments
-    LU = np.empty((n, n))
-    piv = np.empty(n, dtype=np.int64)
-    w = np.empty(2)
-    counts = np.zeros(2, dtype=np.int64)  # rhs, jac evaluations in this call
 
     z[N - 1] = 0.0
     big = 0.0

@@ -16,7 +16,7 @@ import numba as nb
 from .variational import extended_rhs_row
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def _combine(z, h, coef, row, K, n_terms, out):
     """out = z + h * sum_{j < n_terms} coef[row, j] K[j] (skipping zero coefficients)."""
     N = z.size
@@ -29,7 +29,7 @@ def _combine(z, h, coef, row, K, n_terms, out):
                 out[r] += a * K[j, r]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def erk_step(sid, p, z, h, A, b, e, n, m, need_div, K, z_new, z_tmp, err, J, stats_rhs_jac, f):
     s = b.size
     N = z.size

@@ -56,7 +56,7 @@ from ..systems import kernels as sysk
 from .variational import extended_rhs
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def lu_factor(M, n, piv):
     """In-place LU factorisation with partial pivoting (Golub & Van Loan 2013, Alg. 3.4.1):
     on exit M holds L (unit lower, below the diagonal) and U, piv[k] the row swapped with
@@ -87,7 +87,7 @@ def lu_factor(M, n, piv):
     return True
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def lu_solve(LU, n, piv, x, off):
     """Solve (LU) y = x[off:off+n] in place with the factors of ``lu_factor``."""
     for k in range(n):
@@ -108,7 +108,7 @@ def lu_solve(LU, n, piv, x, off):
         x[off + i] = acc / LU[i, i]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def state_swap(z, f, J, n, sigma):
     """Find an exact pairwise permutation symmetry of the state: sigma (written as floats into
     ``sigma``) with sigma(sigma(i)) = i, z and f fixed by it (z[sigma(i)] == z[i], bit for
@@ -145,7 +145,7 @@ def state_swap(z, f, J, n, sigma):
     return True
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def trace_gradient(sid, x, p, n, g, ei, ek, out):
     """g_k = d(tr J)/dx_k = sum_i d2 f_i / dx_i dx_k = sum_i (H(e_i) e_k)_i; ei, ek, out are
     n-vectors of scratch. The second derivatives are symmetric, so the call for the pair
@@ -166,7 +166,7 @@ def trace_gradient(sid, x, p, n, g, ei, ek, out):
         ei[i] = 0.0
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def coupled_solve(sid, p, z, n, m, exact, need_div, LU, piv, x, hg, g, hv):
     """The tangent and tau blocks of (I/(h gamma) - T) w = x, in place, once the state block
     x[:n] holds w_x: with the exact extended Jacobian each tangent right-hand side gains
@@ -187,7 +187,7 @@ def coupled_solve(sid, p, z, n, m, exact, need_div, LU, piv, x, hg, g, hv):
     x[last] = hg * acc
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def ros_step(sid, p, z, h, A, b, c, e, n, m, need_div, K, W, z_new, z_tmp, err, J, LU, piv, counts):
     """One Rosenbrock(-W) step of size h from z; see the module docstring for the arrays.
 

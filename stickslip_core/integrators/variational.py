@@ -16,12 +16,12 @@ import numba as nb
 from ..systems import kernels as sysk
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def extended_size(n, m):
     return n * (1 + m) + 1
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def tangent_rhs(J, z, n, m, out):
     """out[v_k] = J v_k for every tangent vector; J is the Jacobian at z's state."""
     for k in range(m):
@@ -33,7 +33,7 @@ def tangent_rhs(J, z, n, m, out):
             out[base + i] = acc
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False)
 def extended_rhs(sid, p, z, n, m, need_div, out, J):
     """out = F(z). Returns 1 if the Jacobian was evaluated (then J holds J(x)), else 0."""
     sysk.rhs(sid, z, p, out)
@@ -50,7 +50,7 @@ def extended_rhs(sid, p, z, n, m, need_div, out, J):
     return 1
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def extended_rhs_row(sid, p, z, n, m, need_div, K, row, f, J):
     """K[row] = F(z) through the scratch vector f (no row view, see the module docstring).
     Returns 1 if the Jacobian was evaluated."""

@@ -13,13 +13,13 @@ DEFAULT_SECTION = "v=0:-"  # Poincare section used when settings.section is empt
 N_CONTACTS = 0
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def rhs(x, p, out):
     out[0] = x[1]
     out[1] = -p[OMEGA] ** 2 * x[0]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def jac(x, p, J):
     J[0, 0] = 0.0
     J[0, 1] = 1.0
@@ -27,7 +27,7 @@ def jac(x, p, J):
     J[1, 1] = 0.0
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def hess_vec(x, p, v, u, out):
     """out = (d/dx [J(x) v]) u = 0: the field is linear."""
     out[0] = 0.0

@@ -18,7 +18,7 @@ DEFAULT_SECTION = "x=0:-"  # Poincare section used when settings.section is empt
 N_CONTACTS = 0
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def rhs(x, p, out):
     out[0] = -x[1] - x[2]
     out[1] = x[0] + p[A] * x[1] + x[3]
@@ -26,7 +26,7 @@ def rhs(x, p, out):
     out[3] = -p[C] * x[2] + p[D] * x[3]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def jac(x, p, J):
     J[:, :] = 0.0
     J[0, 1] = -1.0
@@ -40,7 +40,7 @@ def jac(x, p, J):
     J[3, 3] = p[D]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def hess_vec(x, p, v, u, out):
     """out = (d/dx [J(x) v]) u: the one bilinear term x z."""
     out[0] = 0.0

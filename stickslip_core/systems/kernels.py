@@ -16,7 +16,7 @@ STICKSLIP_EXACT = 3  # event-driven: its own kernel (integrators.exact), no bran
 HARMONIC = 4  # 3 is the exact stick-slip model, which has its own kernel
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False)
 def rhs(sid, x, p, out):
     """out[:] = f(x; p)."""
     if sid == STICKSLIP:
@@ -29,7 +29,7 @@ def rhs(sid, x, p, out):
         hyperrossler.rhs(x, p, out)
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False)
 def jac(sid, x, p, J):
     """J[:, :] = df/dx (x; p), analytic."""
     if sid == STICKSLIP:
@@ -42,7 +42,7 @@ def jac(sid, x, p, J):
         hyperrossler.jac(x, p, J)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def hess_vec(sid, x, p, v, u, out):
     """out[:] = (d/dx [J(x) v]) u = sum_jk d2f/dx_j dx_k v_j u_k, analytic: the Hessian
     coupling of the variational equation, the off-diagonal block of the extended Jacobian."""
@@ -56,7 +56,7 @@ def hess_vec(sid, x, p, v, u, out):
         hyperrossler.hess_vec(x, p, v, u, out)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def slip_velocities(sid, x, p, out):
     """Relative velocity of each friction contact into out; returns the number of contacts."""
     if sid == STICKSLIP:

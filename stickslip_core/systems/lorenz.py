@@ -17,14 +17,14 @@ DEFAULT_SECTION = "z=25:-"  # Poincare section used when settings.section is emp
 N_CONTACTS = 0
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def rhs(x, p, out):
     out[0] = p[SIGMA] * (x[1] - x[0])
     out[1] = p[R] * x[0] - x[1] - x[0] * x[2]
     out[2] = x[0] * x[1] - p[B] * x[2]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def jac(x, p, J):
     J[0, 0] = -p[SIGMA]
     J[0, 1] = p[SIGMA]
@@ -37,7 +37,7 @@ def jac(x, p, J):
     J[2, 2] = -p[B]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def hess_vec(x, p, v, u, out):
     """out = (d/dx [J(x) v]) u: the constant bilinear terms -x z and x y."""
     out[0] = 0.0

@@ -62,7 +62,7 @@ def friction_curvature(w, eps, gamma):
                                  + math.atan(ew) * gamma * gamma / (d * d * d))
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def rhs(x, p, out):
     y1, v1, y2, v2 = x[0], x[1], x[2], x[3]
     w1 = v1 - p[V0]
@@ -75,7 +75,7 @@ def rhs(x, p, out):
     out[3] = (-p[BETA] * friction(w2, p[EPS], p[GAMMA]) + c - p[ALPHA2] * v2 - k * y2 - p[BETA2] * y2 ** 3 + y1) / p[XI2]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def jac(x, p, J):
     y1, v1, y2, v2 = x[0], x[1], x[2], x[3]
     k = 1.0 + p[BETA1]
@@ -92,7 +92,7 @@ def jac(x, p, J):
     J[3, 3] = (-p[BETA] * friction_slope(v2 - p[V0], p[EPS], p[GAMMA]) - p[ALPHA0] - p[ALPHA2]) / p[XI2]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def hess_vec(x, p, v, u, out):
     """out = (d/dx [J(x) v]) u, i.e. out_i = sum_jk d2f_i/dx_j dx_k v_j u_k: the friction's
     curvature f''(w_i) on the velocity components and the cubic spring's -6 beta2 y_i on the
@@ -105,7 +105,7 @@ def hess_vec(x, p, v, u, out):
               - 6.0 * p[BETA2] * x[2] * v[2] * u[2]) / p[XI2]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def slip_velocities(x, p, out):
     """Relative velocities w_i = y_i' - v0 of the two contacts (for the stick fraction)."""
     out[0] = x[1] - p[V0]
