@@ -94,7 +94,7 @@ def regime_rows(wall, regime):
 # ---------------------------------------------------------------------------------------------
 # B. profile of one point
 
-def profile_rows(scene_doc, params, quick):
+def profile_rows(scene_doc, params, x0, quick):
     """The CPU time of a DP5 step on ``params`` split by differences (see the module docstring)."""
     import numba as nb
 
@@ -130,7 +130,7 @@ def profile_rows(scene_doc, params, quick):
     auto = resolve_method(sysm, prm, st)
     st = Settings(**dict(st.to_dict(), method="dp5")).validated()
     T = 50.0 if quick else 200.0
-    x0 = sysm.initial_state(scene_doc.get("x0"))
+    x0 = sysm.initial_state(list(x0))
     section = Section.parse(sysm.default_section, sysm.state_names, "section")
 
     def kernel_cpu(sec, method="dp5"):
@@ -183,9 +183,9 @@ def profile_rows(scene_doc, params, quick):
     c0 = time.process_time()
     res = compute_point("stickslip", prm, list(x0), st_pt)
     point_cpu = time.process_time() - c0
-    rows.append(dict(part=f"whole point over {T:g} t.u. beyond its kernel steps (Python, analyses)",
-                     ns_per_step=(point_cpu - res.stats["n_steps"] * step_ns * 1e-9) / res.stats["n_steps"] * 1e9,
-                     share=(point_cpu - res.stats["n_steps"] * step_ns * 1e-9) / point_cpu))
+    beyond = point_cpu - res.stats["n_steps"] * step_ns * 1e-9      # below the timing noise if < 0
+    rows.append(dict(part=f"whole point over {T:g} t.u.: CPU beyond its kernel steps (Python, analyses)",
+                     ns_per_step=max(beyond, 0.0) / res.stats["n_steps"] * 1e9, share=max(beyond, 0.0) / point_cpu))
     return rows
 
 
@@ -196,8 +196,10 @@ def workflow_run(work, n_side, time_units, chunk_size, quick):
     """The default 2-D scene on an n_side x n_side grid with ``time_units`` of averaging, through
     Snakemake on 2 cores with 2-rank chunks. Returns its measurements."""
     cfg, entry = default_scene_entry()
+    import shutil
     work = Path(work)
-    work.mkdir(parents=True, exist_ok=True)
+    shutil.rmtree(work, ignore_errors=True)     # a fresh run: nothing computed before counts
+    work.mkdir(parents=True)
     entry = copy.deepcopy(entry)
     entry["scene"] = str(ROOT / entry["scene"])
     entry["grid"] = {"xi2": n_side, "gamma": n_side}
@@ -243,7 +245,27 @@ def workflow_run(work, n_side, time_units, chunk_size, quick):
                 point_wall=wall_pts, regime=regime, n_side=n_side, time_units=time_units, chunk_size=chunk_size)
 
 
-def chunk_rows(run):
+def merge_rate(n_side, n_chunks=20):
+    """Seconds per point of ``merge_chunks`` on synthetic chunks of the default scene's layout
+    (``sweep.synthetic_chunks``: no integration), n_side x n_side points in ``n_chunks``."""
+    import sweep as sweep_bench
+    from stickslip_core.atlas import merge_chunks
+    from stickslip_core.scene import Scene, yaml_load
+    _, entry = default_scene_entry()
+    doc = yaml_load((ROOT / entry["scene"]).read_text())
+    doc["sweep"] = [{"param": "xi2", "linspace": [0.1, 2.1, n_side]}, {"param": "gamma", "linspace": [0.1, 2.1, n_side]}]
+    scene = Scene(doc)
+    paths = sweep_bench.synthetic_chunks(scene, n_chunks, "cost_merge_")
+    atlas = OUT / "cost_merge_atlas.nc"
+    t0 = time.perf_counter()
+    merge_chunks(paths, atlas)
+    dt = time.perf_counter() - t0
+    for path in paths + [atlas]:
+        Path(path).unlink()
+    return dt / scene.n_points, scene.n_points, dt
+
+
+def chunk_rows(run, merge):
     j = run["jobs"]
     startup = np.array([x["startup_s"] for x in j])
     inchunk = np.array([x["in_chunk_overhead_s"] for x in j])
@@ -255,8 +277,9 @@ def chunk_rows(run):
                  value_s=float(np.median(startup)), note=f"median of {len(j)}; range {startup.min():.2f}-{startup.max():.2f}"),
             dict(item="in-chunk overhead (gather, write, idle ranks), rank-seconds per chunk",
                  value_s=float(np.median(inchunk)), note=f"{100 * inchunk.sum() / busy:.1f}% of the points' time"),
-            dict(item="merge, per point", value_s=run["merge_s"] / run["n_points"],
-                 note=f"{run['merge_s']:.2f} s for {run['n_points']} points"),
+            dict(item="merge, per point", value_s=merge[0],
+                 note=f"{merge[2]:.2f} s for {merge[1]} synthetic points in 20 chunks (the calibration's "
+                      f"{run['n_points']}: {run['merge_s']:.2f} s)"),
             dict(item="Snakemake start (parse, validate, DAG), per run", value_s=run["start_s"], note="a dry run"),
             dict(item="Snakemake scheduling, merge and render jobs, per run", value_s=rest,
                  note=f"the run's {run['wall_s']:.1f} s minus its sweep jobs and start"),
@@ -332,7 +355,7 @@ def main(argv=None):
 
     # C first: it is also the fallback for A
     cal = workflow_run(Path(a.work) / "calib", calib, ctime, chunk_size=calib * 2, quick=a.quick)
-    c_rows = chunk_rows(cal)
+    c_rows = chunk_rows(cal, merge_rate(71 if a.quick else 201))
     chunk = dict(startup=c_rows[0]["value_s"], merge_per_point=c_rows[2]["value_s"], start=c_rows[3]["value_s"],
                  rest=c_rows[4]["value_s"])
 
@@ -363,7 +386,7 @@ def main(argv=None):
     else:
         at = {"xi2": 0.7, "gamma": 0.2}
     params = dict(scene.params, **at)
-    p_rows = profile_rows(scene_doc, params, a.quick)
+    p_rows = profile_rows(scene_doc, params, scene.x0, a.quick)
     print(f"\nB. Where a DP5 step goes, at the median-cost point {at} with lambda1 (m = 1)")
     print(_table(p_rows, ["part", "ns_per_step", "share"]))
 
@@ -381,14 +404,16 @@ def main(argv=None):
     cs_check = check * 2
     preds = [simulate(rng.choice(costs_cal, n_check, replace=True), cs_check, 2, chunk["startup"]) for _ in range(20)]
     n_jobs_check = -(-n_check // cs_check)
-    n_jobs_cal = len(cal["jobs"])
-    rest_check = chunk["rest"] * (1 + n_jobs_check) / (1 + n_jobs_cal)  # scheduling scales with the jobs
-    pred = chunk["start"] + float(np.median(preds)) + chunk["merge_per_point"] * n_check + rest_check
+    # the calibration's rest (its merge, info and render jobs, Snakemake's scheduling) taken as is,
+    # plus the merge of the points the check has in addition
+    rest_check = chunk["rest"] + chunk["merge_per_point"] * (n_check - cal["n_points"])
+    pred = chunk["start"] + float(np.median(preds)) + rest_check
     chk = workflow_run(Path(a.work) / "check", check, ctime, chunk_size=cs_check, quick=a.quick)
     e_rows = [dict(run=f"{check} x {check}, time {ctime:g}, chunks of {cs_check}", predicted_s=pred,
-                   predicted_range_s=f"{chunk['start'] + min(preds):.1f}-{chunk['start'] + max(preds):.1f} + merge/rest",
+                   predicted_range_s=f"{pred - np.median(preds) + min(preds):.1f}-{pred - np.median(preds) + max(preds):.1f}",
                    measured_s=chk["wall_s"], ratio=chk["wall_s"] / pred)]
-    print("\nE. Check: the model calibrated on C predicts a larger run")
+    print(f"\nE. Check: the model calibrated on C predicts a larger run (schedule simulated 20 times with "
+          f"C's point costs drawn with replacement; range over the draws; n jobs {n_jobs_check})")
     print(_table(e_rows, ["run", "predicted_s", "predicted_range_s", "measured_s", "ratio"]))
 
     bc.write_csv(out / "cost_regimes.csv", r_rows, list(r_rows[0]))

@@ -54,6 +54,34 @@ def find_period(points, settings, tol=None):
     return 0
 
 
+def converging_period(points, settings, contraction=0.9, near=1e-2):
+    """(p, factor, distance) for the smallest p <= max_period such that the section points
+    approach a period-p cycle geometrically: over the last three blocks of p returns, the
+    largest distance |x_i - x_{i-p}|_inf of each block falls by at least ``contraction`` from
+    block to block, and the last is below ``near`` of the set's span; (0, nan, nan) if none.
+
+    A stable cycle whose Floquet multipliers are close to 1 (near a bifurcation, or slowly
+    attracting while a mass sticks) is still approached, not reached, after the transient;
+    ``find_period``'s tolerance then fails while its exponents cannot tell it from a torus
+    (lambda2 ~ -1e-2 with standard errors of the same size). A torus or chaos gives no
+    sustained geometric decay. ``factor`` is the contraction per p returns, ``distance`` the
+    last block's largest distance."""
+    pts = np.asarray(points, float)
+    k = len(pts)
+    if k < 2:
+        return 0, float("nan"), float("nan")
+    span = max(1.0, float(np.max(np.ptp(pts, axis=0))))
+    for p in range(1, settings.max_period + 1):
+        if k < 4 * p:
+            break
+        d = np.max(np.abs(pts[k - 3 * p:] - pts[k - 4 * p:k - p]), axis=1)   # the last 3p distances
+        blocks = d.reshape(3, p).max(axis=1)
+        if (blocks[2] < near * span and blocks[1] > 0 and blocks[1] <= contraction * blocks[0]
+                and blocks[2] <= contraction * blocks[1]):
+            return p, float(blocks[2] / blocks[1]), float(blocks[2])
+    return 0, float("nan"), float("nan")
+
+
 def zero_tolerance(se):
     """Half-width of the band around 0 within which an exponent with standard error se counts as
     zero: 4 standard errors, at least ZERO_ABS."""
@@ -85,9 +113,14 @@ def classify(run, exponents=None, at_rest=False):
         note = (f"period-{period} cycle, transversally unstable (lambda1={lam[0]:.3g} > 0): a saddle cycle, "
                 "e.g. on the invariant subspace y1 = y2; a small perturbation leaves it") if unstable else ""
         return Regime("periodic", period, unstable, note)
+    t1 = zero_tolerance(se[0]) if m else 0.0
+    if m == 0 or abs(lam[0]) <= t1:
+        p, factor, dist = converging_period(run.poincare[:, 1:], run.settings)
+        if p:
+            return Regime("periodic", p, False, f"converging to a period-{p} cycle: the returns approach it by "
+                                                f"a factor {factor:.2f} per period (last distance {dist:.1e})")
     if m == 0:
         return Regime("aperiodic", 0, False, "not periodic within max_period; no exponents computed")
-    t1 = zero_tolerance(se[0])
     if lam[0] > t1:
         if m >= 2 and lam[1] > zero_tolerance(se[1]):
             return Regime("hyperchaotic", 0, False, "")

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from stickslip_core.point import compute_point
-from stickslip_core.regimes import find_period
+from stickslip_core.regimes import converging_period, find_period
 from stickslip_core.settings import Settings
 
 FIG12 = dict(gamma=2.03, beta=21, v0=0.2, alpha0=0.0045, alpha1=0.01, alpha2=0.19, beta1=0.12, beta2=0.2, xi1=0.1)
@@ -47,3 +47,44 @@ def test_equilibrium_has_all_exponents_negative():
     assert r.regime == "equilibrium" and r.period == 0
     assert np.all(r.exponents < -0.01)
     assert json.loads(r.to_json())["regime"] == "equilibrium"
+
+
+def test_converging_period_finds_a_cycle_approached_geometrically_and_nothing_else():
+    """Section points x_k = c_{k mod 3} + 0.8^(k/3) u_k (a period-3 cycle approached at a
+    contraction 0.8 per period): period 3, factor 0.8; the same with the offsets frozen (a
+    cycle not yet reached, no decay), an irrational rotation on a circle (a torus) and a
+    chaotic map (Henon) give none."""
+    s = Settings()
+    rng = np.random.default_rng(3)
+    cycle = rng.standard_normal((3, 4))
+    k = np.arange(120)
+    u = rng.standard_normal((120, 4)) * 0.1
+    pts = cycle[k % 3] + (0.8 ** (k // 3))[:, None] * u[k % 3]
+    p, factor, _ = converging_period(pts, s)
+    assert p == 3 and abs(factor - 0.8) < 1e-9
+    frozen = cycle[k % 3] + 1e-3 * u[k % 3] * (1 + 0.01 * np.sin(k))[:, None]
+    assert converging_period(frozen, s)[0] == 0
+    theta = 2 * np.pi * (np.sqrt(5) - 1) / 2 * k
+    assert converging_period(np.c_[np.cos(theta), np.sin(theta)], s)[0] == 0
+    x, y, henon = 0.1, 0.1, []
+    for _ in range(400):
+        x, y = 1 - 1.4 * x * x + y, 0.3 * x
+        henon.append((x, y))
+    assert converging_period(np.array(henon[100:]), s)[0] == 0
+
+
+def test_a_slowly_attracting_cycle_of_the_default_map_is_periodic_not_a_torus():
+    """The default chaos map's point xi2 = 1.2, gamma = 2 (the Fig. 12(a) line, period 6 there)
+    at the map's settings (transient 300, time 400, target_stderr 0.01): after the transient the
+    section points are 1e-4 from the cycle (more than the period tolerance) and lambda2 =
+    -0.012 +- 0.004 is within 4 standard errors of zero, so exponents and find_period alone
+    called it a torus; the returns contract by 0.62 per period, and it is periodic, period 6.
+    With a transient of 1000 the points repeat and find_period alone gives the same period."""
+    params = dict(xi1=0.1, beta=21, v0=0.2, alpha0=0.0045, alpha1=0.01, alpha2=0.19, beta1=0.12, beta2=0.2,
+                  eps=1e3, gamma=2.0, xi2=1.2)
+    x0 = [-0.1, 0.0, 0.2, 0.0]
+    r = compute_point("stickslip", params, x0, Settings(transient=300, time=400, exponents=2, target_stderr=0.01))
+    assert r.regime == "periodic" and r.period == 6 and "converging" in r.message, r.message
+    assert find_period(r.poincare[:, 1:], Settings()) == 0
+    long = compute_point("stickslip", params, x0, Settings(transient=1000, time=400, exponents=2))
+    assert long.regime == "periodic" and long.period == 6 and "converging" not in long.message
