@@ -300,7 +300,15 @@ def write_table(outcomes, path, settings, total_s, header=""):
         "(reported as periodic, transversally unstable).",
         "* Exponents are given with their standard error (batch means over 10 blocks of the averaging time). A "
         "second exponent of only -0.002..-0.03 (Figs. 17, 18) means the orbit approaches its cycle slowly: the "
-        "section points still drift along short arcs at the end of the run.",
+        "section points still drift along short arcs at the end of the run; where they approach a cycle "
+        "geometrically the regime is periodic, \"converging\" (`regimes.converging_period`).",
+        "* The bifurcation diagrams (Figs. 12, 27, 28) and the chaos map come from the workflow (`make run`, "
+        "`results/<scene>/figures/`). In our Fig. 12(a) the scenario the paper describes at xi2 ~ 1.22 (a "
+        "period-6 orbit, period doubling, then a jump to another attractor) appears at xi2 ~ 1.44, so the window "
+        "of Fig. 12(b), xi2 in (1.1, 1.3), shows the period-6 orbit alone. The caption of Fig. 12 gives neither "
+        "xi1 (0.1 as in Fig. 28 is assumed) nor eps, and its text names the initial condition twice with "
+        "different values (x2 = 0.1 and 0.2; 0.2 is used): a shift of the crisis in xi2 is what an unstated "
+        "parameter would give.",
         "",
         "Settings: " + ", ".join(f"{k}={v}" for k, v in settings.items()
                                  if k in ("method", "rtol", "atol", "transient", "time", "exponents", "h_max")) +
