@@ -362,7 +362,7 @@ def main(argv=None):
 
     if Path(a.atlas).exists():
         wall, regime, _ = point_costs(a.atlas)
-        source = f"{a.atlas} (the default run's {len(wall)} points)"
+        source = f"the default run's atlas (`make run`: results/{SCENE}/atlas.nc), {len(wall)} points"
     else:
         wall, regime = cal["point_wall"], cal["regime"]
         source = f"the calibration run ({len(wall)} points at time {ctime:g}): {a.atlas} not found"
@@ -383,7 +383,7 @@ def main(argv=None):
         with open_atlas(a.atlas) as ds:
             w = np.asarray(ds.wall_s.values, float)
             idx = np.unravel_index(int(np.nanargmin(np.abs(w - med))), w.shape)
-            at = {d: float(ds[d].values[i]) for d, i in zip(ds.wall_s.dims, idx)}
+            at = {d: round(float(ds[d].values[i]), 6) for d, i in zip(ds.wall_s.dims, idx)}
     else:
         at = {"xi2": 0.7, "gamma": 0.2}
     params = dict(scene.params, **at)
@@ -449,10 +449,12 @@ def main(argv=None):
           "and what a whole point costs beyond its kernel steps.", "",
           _table(p_rows, ["part", "ns_per_step", "share"], True), "",
           f"The evaluations of the extended system are {100 * p_rows[0]['share']:.0f}% of a DP5 step "
-          f"({step['ns_per_step']:.0f} ns); of one evaluation, the two arctangents of the friction law in the "
-          "RHS and two more in the Jacobian are the largest part (libm `atan`). The loop's own work (stage "
-          "sums, control, re-orthonormalisation, sections, copies) is the rest. I/O is not in the step: "
-          "it is the in-chunk overhead of C.", "",
+          f"({step['ns_per_step']:.0f} ns); inside an evaluation the friction law's arctangents (two in the "
+          "RHS, two in the Jacobian) are the largest single cost (libm `atan`: 15% of all samples of a DP5 run "
+          "of Fig. 9 under `perf record`). The loop's own work (stage sums, control, re-orthonormalisation, "
+          "sections, copies) is the rest; while a mass sticks DP5 takes thousands of such steps per time unit "
+          "and the stiff solver's steps, 3x dearer, are 12-30x fewer (row above). I/O is not in the step: it is the "
+          "in-chunk overhead of C.", "",
           "## C. Per-chunk costs of the workflow", "",
           f"A {calib} x {calib} run of the same scene through Snakemake (time {ctime:g}, chunks of {calib * 2}, "
           f"{RANKS} ranks, 2 cores), {cal['wall_s']:.1f} s in all:", "",
@@ -477,7 +479,7 @@ def main(argv=None):
     docs = Path(a.docs)
     docs.write_text("\n".join(md))
     print(f"\nwrote {docs}")
-    print(f"\nwrote {out}/cost_*.csv and cost_model.md")
+    print(f"wrote {out}/cost_*.csv")
 
 
 if __name__ == "__main__":
