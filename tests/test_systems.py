@@ -47,6 +47,27 @@ def test_jacobian_matches_central_differences(name):
         assert err < 1e-6, (name, x, err)
 
 
+@pytest.mark.parametrize("name", SMOOTH)
+def test_rhs_jac_is_rhs_and_jac_bitwise(name):
+    """The fused evaluation the integrators use with tangent vectors gives exactly the values of
+    rhs and jac apart (the stick-slip model shares its arctangents; states on both sides of
+    w = 0 and exactly at it, where sgn is 0)."""
+    system = get_system(name)
+    rng = np.random.default_rng(2)
+    params = system.params()
+    p = system.param_vector(params)
+    n = system.dim
+    states = _random_states(system, rng)
+    if name == "stickslip":
+        states += [np.array([0.1, params["v0"], -0.2, params["v0"] + 1e-9]), np.array([0.0, params["v0"], 0.0, 0.0])]
+    for x in states:
+        f, J, f2, J2 = np.empty(n), np.zeros((n, n)), np.empty(n), np.full((n, n), np.nan)
+        kernels.rhs(system.sid, x, p, f)
+        kernels.jac(system.sid, x, p, J)
+        kernels.rhs_jac(system.sid, x, p, f2, J2)
+        assert f.tobytes() == f2.tobytes() and J.tobytes() == J2.tobytes(), (name, x)
+
+
 def test_stickslip_rhs_is_eq7_with_the_fixed_signs():
     """The coupling is +alpha0 (y1' - y2') in the second equation (Eq. 7, not Eq. 8's print)
     and beta2 > 0 hardens the springs."""

@@ -36,12 +36,12 @@ def tangent_rhs(J, z, n, m, out):
 @nb.njit(cache=True, _nrt=False)
 def extended_rhs(sid, p, z, n, m, need_div, out, J):
     """out = F(z). Returns 1 if the Jacobian was evaluated (then J holds J(x)), else 0."""
-    sysk.rhs(sid, z, p, out)
     last = out.size - 1
     if m == 0 and not need_div:
+        sysk.rhs(sid, z, p, out)
         out[last] = 0.0
         return 0
-    sysk.jac(sid, z, p, J)
+    sysk.rhs_jac(sid, z, p, out, J)
     tangent_rhs(J, z, n, m, out)
     tr = 0.0
     for i in range(n):

@@ -4,8 +4,8 @@ directional derivative.
 The integrators receive the id as a plain integer and call ``rhs(sid, ...)``: a jitted
 function passed as an argument, or a jitclass, would make numba miss its on-disk cache in
 every new process, so the selection is a branch on a compile-time table instead.
-Adding a system means adding one branch to each function here (rhs, jac, hess_vec) and one
-registry entry.
+Adding a system means adding one branch to each function here (rhs, jac, rhs_jac, hess_vec)
+and one registry entry.
 """
 import numba as nb
 
@@ -40,6 +40,19 @@ def jac(sid, x, p, J):
         harmonic.jac(x, p, J)
     else:
         hyperrossler.jac(x, p, J)
+
+
+@nb.njit(cache=True, _nrt=False)
+def rhs_jac(sid, x, p, out, J):
+    """out[:] = f(x; p) and J = df/dx in one call (a system shares what both need)."""
+    if sid == STICKSLIP:
+        stickslip.rhs_jac(x, p, out, J)
+    elif sid == LORENZ:
+        lorenz.rhs_jac(x, p, out, J)
+    elif sid == HARMONIC:
+        harmonic.rhs_jac(x, p, out, J)
+    else:
+        hyperrossler.rhs_jac(x, p, out, J)
 
 
 @nb.njit(cache=True, _nrt=False)

@@ -93,6 +93,42 @@ def jac(x, p, J):
 
 
 @nb.njit(cache=True, _nrt=False)
+def rhs_jac(x, p, out, J):
+    """rhs and jac in one call, each arctangent of the friction law evaluated once (they are
+    the dearest part of an evaluation); the same expressions as ``friction`` and
+    ``friction_slope``, so the values are bitwise those of ``rhs`` and ``jac``."""
+    y1, v1, y2, v2 = x[0], x[1], x[2], x[3]
+    eps, gamma = p[EPS], p[GAMMA]
+    k = 1.0 + p[BETA1]
+    w1 = v1 - p[V0]
+    w2 = v2 - p[V0]
+    a1 = math.atan(eps * w1)
+    a2 = math.atan(eps * w2)
+    d1 = 1.0 + gamma * abs(w1)
+    d2 = 1.0 + gamma * abs(w2)
+    s1 = 1.0 if w1 > 0.0 else (-1.0 if w1 < 0.0 else 0.0)
+    s2 = 1.0 if w2 > 0.0 else (-1.0 if w2 < 0.0 else 0.0)
+    c = p[ALPHA0] * (v1 - v2)
+    out[0] = v1
+    out[1] = (-(_TWO_OVER_PI * a1 / d1) - c - p[ALPHA1] * v1 - k * y1 - p[BETA2] * y1 ** 3 + y2) / p[XI1]
+    out[2] = v2
+    out[3] = (-p[BETA] * (_TWO_OVER_PI * a2 / d2) + c - p[ALPHA2] * v2 - k * y2 - p[BETA2] * y2 ** 3 + y1) / p[XI2]
+    slope1 = _TWO_OVER_PI * (eps / ((1.0 + (eps * w1) ** 2) * d1) - a1 * gamma * s1 / (d1 * d1))
+    slope2 = _TWO_OVER_PI * (eps / ((1.0 + (eps * w2) ** 2) * d2) - a2 * gamma * s2 / (d2 * d2))
+    J[:, :] = 0.0
+    J[0, 1] = 1.0
+    J[2, 3] = 1.0
+    J[1, 0] = (-k - 3.0 * p[BETA2] * y1 * y1) / p[XI1]
+    J[1, 1] = (-slope1 - p[ALPHA0] - p[ALPHA1]) / p[XI1]
+    J[1, 2] = 1.0 / p[XI1]
+    J[1, 3] = p[ALPHA0] / p[XI1]
+    J[3, 0] = 1.0 / p[XI2]
+    J[3, 1] = p[ALPHA0] / p[XI2]
+    J[3, 2] = (-k - 3.0 * p[BETA2] * y2 * y2) / p[XI2]
+    J[3, 3] = (-p[BETA] * slope2 - p[ALPHA0] - p[ALPHA2]) / p[XI2]
+
+
+@nb.njit(cache=True, _nrt=False)
 def hess_vec(x, p, v, u, out):
     """out = (d/dx [J(x) v]) u, i.e. out_i = sum_jk d2f_i/dx_j dx_k v_j u_k: the friction's
     curvature f''(w_i) on the velocity components and the cubic spring's -6 beta2 y_i on the
