@@ -111,3 +111,20 @@ def test_docs_page(outputs):
     for needle in ("## Summary", "## Point benchmark", "Floors", "wp_lorenz.png"):
         assert needle in text
     assert (outputs / "docs" / "figures" / "wp_fig07.png").exists()
+
+
+def test_cost_model_schedule_simulation_matches_the_closed_form():
+    """benchmarks/cost_model.simulate on equal costs: chunks of c points on r ranks take
+    c / r points' time plus the start-up, and cores / r slots run them in waves, so the
+    wall time is ceil(n_chunks / slots) x (c cost / r + start-up); one slow point makes its
+    chunk end with it (list scheduling inside the chunk)."""
+    import sys
+    import numpy as np
+    sys.path.insert(0, str(benchmarks_dir()))
+    import cost_model
+    costs = np.ones(100)
+    assert cost_model.simulate(costs, 10, 4, 0.5, ranks=2) == pytest.approx(5 * (10 / 2 + 0.5))
+    assert cost_model.simulate(costs, 10, 2, 0.0, ranks=1) == pytest.approx(50.0)     # two 1-rank slots
+    slow = costs.copy()
+    slow[0] = 20.0          # first chunk: one rank takes the slow point, the other the 9 others
+    assert cost_model.simulate(slow[:10], 10, 2, 0.0, ranks=2) == pytest.approx(20.0)
