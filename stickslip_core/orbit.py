@@ -137,7 +137,8 @@ class Stepper:
         self.z[:n] = x
         if m:
             self.z[n:n + n * m] = initial_frame(n, m).T.ravel()
-        self.poinc = np.zeros((settings.max_poincare if section else 1, 1 + n))
+        # only the rows the kernel stores (stats[N_STORED]) are ever read: no need to zero them
+        self.poinc = np.empty((settings.max_poincare if section else 1, 1 + n))
         self.stats = np.zeros(L.N_STATS, dtype=np.int64)
         self.cstate = np.zeros(L.N_CSTATE)
         self.acc = np.zeros(L.ACC_LOG0 + max(m, 1))
