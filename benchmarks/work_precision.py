@@ -562,11 +562,12 @@ def _why_text(summaries, rows, point_dir):
                    ": where that exceeds 1.5 the floor is out of reach for an error-controlled RK step on that "
                    "RHS")
                 + (", and within reach where it does not (the stick-slip model)" if least(ss) <= 1.5 < least(lz)
-                   else "") + ". The arithmetic itself is "
+                   else "") + ". The arithmetic is "
                 f"{lz['arith_ns'] / max(lz['arith_vec_ns'], 1e-9):.1f}x (Lorenz) and "
-                f"{ss['arith_ns'] / max(ss['arith_vec_ns'], 1e-9):.1f}x (stick-slip) slower than it needs to be: "
-                "`integrators/erk.py` sums the stages component-outer, stage-inner; summing stage-outer over "
-                "contiguous rows of K vectorises.")
+                f"{ss['arith_ns'] / max(ss['arith_vec_ns'], 1e-9):.1f}x (stick-slip) dearer in the benchmark's "
+                "component-outer loop than stage-outer over contiguous rows of K, the order `integrators/erk.py` "
+                "uses (skipping the tableau's zero coefficients); the stick-slip model's stages evaluate RHS and "
+                "Jacobian together (`rhs_jac`: each arctangent once).")
     L.append(f"* Every point has a fixed cost of about {ov:.2f} ms of CPU (settings validation, the start frame's "
              "QR, one `advance` call per history segment with its allocations, the exponents' batch means), "
              "which the short horizons here make visible against the compiled peers.")
