@@ -419,3 +419,5 @@ def test_a_start_beyond_float64_or_the_escape_bound_is_flagged_before_stepping()
                       Settings(time=10, transient=0, exponents=1, escape_norm=1e300))
     assert r.status == "nonfinite" and "Error" not in r.message and np.isnan(r.exponents).all()
     assert r.regime == "failed"
+    r = compute_point("stickslip_exact", {}, [2e4, 0.0, 0.0, 0.0], Settings(time=10, transient=0, exponents=1))
+    assert r.status == "escaped" and r.stats["n_steps"] == 0

@@ -416,6 +416,11 @@ def _advance(A, b, e, P, q, p, cfg, icfg, z, t0, t1, accumulate, acc, poinc, sta
         live += 1
 
     z[N - 1] = 0.0
+    big = 0.0
+    for r in range(n):
+        big = max(big, abs(z[r]))
+    if not big <= escape:       # a start beyond the bound (or not finite), as in driver.advance
+        return (L.ESCAPED if big > escape else L.NONFINITE), t0
     infer_mode(z[:n], p, mode)
     for i in range(sx.N_CONTACTS):
         if mode[i] == sx.STICK:
