@@ -192,7 +192,7 @@ def profile_rows(scene_doc, params, x0, quick):
 # ---------------------------------------------------------------------------------------------
 # C. a workflow run, measured
 
-def workflow_run(work, n_side, time_units, chunk_size, quick):
+def workflow_run(work, n_side, time_units, chunk_size):
     """The default 2-D scene on an n_side x n_side grid with ``time_units`` of averaging, through
     Snakemake on 2 cores with 2-rank chunks. Returns its measurements."""
     cfg, entry = default_scene_entry()
@@ -355,7 +355,7 @@ def main(argv=None):
     print(bc.machine_note())
 
     # C first: it is also the fallback for A
-    cal = workflow_run(Path(a.work) / "calib", calib, ctime, chunk_size=calib * 2, quick=a.quick)
+    cal = workflow_run(Path(a.work) / "calib", calib, ctime, chunk_size=calib * 2)
     c_rows = chunk_rows(cal, merge_rate(71 if a.quick else 201))
     chunk = dict(startup=c_rows[0]["value_s"], merge_per_point=c_rows[2]["value_s"], start=c_rows[3]["value_s"],
                  rest=c_rows[4]["value_s"])
@@ -372,7 +372,7 @@ def main(argv=None):
     print(f"\nA. Per-point wall-clock time by regime, from {source}")
     print(_table(r_rows, ["regime", "n", "share_points", "median_s", "mean_s", "p90_s", "max_s", "share_time"]))
 
-    cfg, entry = default_scene_entry()
+    _, entry = default_scene_entry()
     med = float(np.median(wall))
     from stickslip_core.scene import load_scene
     scene = load_scene(ROOT / entry["scene"])
@@ -409,7 +409,7 @@ def main(argv=None):
     # plus the merge of the points the check has in addition
     rest_check = chunk["rest"] + chunk["merge_per_point"] * (n_check - cal["n_points"])
     pred = chunk["start"] + float(np.median(preds)) + rest_check
-    chk = workflow_run(Path(a.work) / "check", check, ctime, chunk_size=cs_check, quick=a.quick)
+    chk = workflow_run(Path(a.work) / "check", check, ctime, chunk_size=cs_check)
     e_rows = [dict(run=f"{check} x {check}, time {ctime:g}, chunks of {cs_check}", predicted_s=pred,
                    predicted_range_s=f"{pred - np.median(preds) + min(preds):.1f}-{pred - np.median(preds) + max(preds):.1f}",
                    measured_s=chk["wall_s"], ratio=chk["wall_s"] / pred)]

@@ -149,6 +149,18 @@ def _sections(k, c, direction, t, h, z0, z1, K, s, P, n, poinc, stats):
 
 
 @nb.njit(cache=True, _nrt=False)
+def start_status(z, n, escape):
+    """Status of a start state: ESCAPED beyond the escape bound, NONFINITE if not finite, else
+    OK (checked before the first step, so that no kernel steps from where it has escaped)."""
+    big = 0.0
+    for r in range(n):
+        big = max(big, abs(z[r]))
+    if big <= escape:
+        return L.OK
+    return L.ESCAPED if big > escape else L.NONFINITE
+
+
+@nb.njit(cache=True, _nrt=False)
 def orthonormalise(z, n, m, acc, accumulate):
     """Modified Gram-Schmidt on the tangent vectors in z; adds log r_kk to acc[ACC_LOG0 + k].
     Returns False if a vector has collapsed to zero or is not finite."""
@@ -228,11 +240,9 @@ def _advance(sid, p, A, b, c, e, P, q, cfg, icfg, z, t0, t1, accumulate, acc, po
     N = z.size
 
     z[N - 1] = 0.0
-    big = 0.0
-    for r in range(n):
-        big = max(big, abs(z[r]))
-    if not big <= escape:       # a start beyond the bound (or not finite) has escaped already
-        return (L.ESCAPED if big > escape else L.NONFINITE), t0
+    start = start_status(z, n, escape)
+    if start != L.OK:
+        return start, t0
     counts[1] += extended_rhs(sid, p, z, n, m, need_div, K[0], J)
     counts[0] += 1
     if ctrl == L.CTRL_FIXED:

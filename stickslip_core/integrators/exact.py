@@ -74,7 +74,7 @@ from ..systems import stickslip_exact as sx
 from . import layout as L
 from .control import error_norm, pi_factor
 from .dense import dense_component, dense_state
-from .driver import _EPS_T, _H_TINY, _locate, _sections, orthonormalise
+from .driver import _EPS_T, _H_TINY, _locate, _sections, orthonormalise, start_status
 from .tableaus import DP5
 from .variational import tangent_rhs
 
@@ -416,11 +416,9 @@ def _advance(A, b, e, P, q, p, cfg, icfg, z, t0, t1, accumulate, acc, poinc, sta
         live += 1
 
     z[N - 1] = 0.0
-    big = 0.0
-    for r in range(n):
-        big = max(big, abs(z[r]))
-    if not big <= escape:       # a start beyond the bound (or not finite), as in driver.advance
-        return (L.ESCAPED if big > escape else L.NONFINITE), t0
+    start = start_status(z, n, escape)
+    if start != L.OK:
+        return start, t0
     infer_mode(z[:n], p, mode)
     for i in range(sx.N_CONTACTS):
         if mode[i] == sx.STICK:

@@ -41,13 +41,6 @@ def jac(x, p, J):
 
 
 @nb.njit(cache=True, _nrt=False)
-def rhs_jac(x, p, out, J):
-    """rhs and jac in one call (nothing to share here)."""
-    rhs(x, p, out)
-    jac(x, p, J)
-
-
-@nb.njit(cache=True, _nrt=False)
 def hess_vec(x, p, v, u, out):
     """out = (d/dx [J(x) v]) u: the one bilinear term x z."""
     out[0] = 0.0

@@ -4,8 +4,8 @@ directional derivative.
 The integrators receive the id as a plain integer and call ``rhs(sid, ...)``: a jitted
 function passed as an argument, or a jitclass, would make numba miss its on-disk cache in
 every new process, so the selection is a branch on a compile-time table instead.
-Adding a system means adding one branch to each function here (rhs, jac, rhs_jac, hess_vec)
-and one registry entry.
+Adding a system means adding one branch to each of rhs, jac and hess_vec here (and to
+rhs_jac where the system shares work between its RHS and Jacobian) and one registry entry.
 """
 import numba as nb
 
@@ -44,15 +44,13 @@ def jac(sid, x, p, J):
 
 @nb.njit(cache=True, _nrt=False)
 def rhs_jac(sid, x, p, out, J):
-    """out[:] = f(x; p) and J = df/dx in one call (a system shares what both need)."""
+    """out[:] = f(x; p) and J = df/dx in one call: a system that shares work between the two
+    (the stick-slip model's arctangents) has its own ``rhs_jac``; the others are rhs, then jac."""
     if sid == STICKSLIP:
         stickslip.rhs_jac(x, p, out, J)
-    elif sid == LORENZ:
-        lorenz.rhs_jac(x, p, out, J)
-    elif sid == HARMONIC:
-        harmonic.rhs_jac(x, p, out, J)
     else:
-        hyperrossler.rhs_jac(x, p, out, J)
+        rhs(sid, x, p, out)
+        jac(sid, x, p, J)
 
 
 @nb.njit(cache=True, _nrt=False)

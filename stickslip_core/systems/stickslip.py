@@ -32,21 +32,32 @@ N_CONTACTS = 2
 _TWO_OVER_PI = 2.0 / math.pi
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
+def _force(a, d):
+    """f from its parts a = arctan(eps w), d = 1 + gamma |w|."""
+    return _TWO_OVER_PI * a / d
+
+
+@nb.njit(cache=True, inline="always")
+def _slope(w, eps, gamma, a, d):
+    """f'(w) from the same parts."""
+    sgn = 1.0 if w > 0.0 else (-1.0 if w < 0.0 else 0.0)
+    return _TWO_OVER_PI * (eps / ((1.0 + (eps * w) ** 2) * d) - a * gamma * sgn / (d * d))
+
+
+@nb.njit(cache=True, inline="always")
 def friction(w, eps, gamma):
     """Smoothed friction law f(w) = (2/pi) arctan(eps w) / (1 + gamma |w|)."""
-    return _TWO_OVER_PI * math.atan(eps * w) / (1.0 + gamma * abs(w))
+    return _force(math.atan(eps * w), 1.0 + gamma * abs(w))
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def friction_slope(w, eps, gamma):
     """f'(w) = (2/pi) [eps / ((1+eps^2 w^2)(1+gamma|w|)) - arctan(eps w) gamma sgn(w) / (1+gamma|w|)^2]."""
-    d = 1.0 + gamma * abs(w)
-    sgn = 1.0 if w > 0.0 else (-1.0 if w < 0.0 else 0.0)
-    return _TWO_OVER_PI * (eps / ((1.0 + (eps * w) ** 2) * d) - math.atan(eps * w) * gamma * sgn / (d * d))
+    return _slope(w, eps, gamma, math.atan(eps * w), 1.0 + gamma * abs(w))
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def friction_curvature(w, eps, gamma):
     """f''(w) = (2/pi) [A''/d - 2 A' gamma sgn(w) / d^2 + 2 A gamma^2 / d^3] with A = arctan(eps w),
     A' = eps / (1+eps^2 w^2), A'' = -2 eps^3 w / (1+eps^2 w^2)^2, d = 1 + gamma |w|.
@@ -62,70 +73,59 @@ def friction_curvature(w, eps, gamma):
                                  + math.atan(ew) * gamma * gamma / (d * d * d))
 
 
-@nb.njit(cache=True, _nrt=False)
-def rhs(x, p, out):
+@nb.njit(cache=True, inline="always")
+def _rhs_given(x, p, f1, f2, out):
+    """Eq. (7) with the friction forces f(w_1) = f1 and f(w_2) = f2 given."""
     y1, v1, y2, v2 = x[0], x[1], x[2], x[3]
-    w1 = v1 - p[V0]
-    w2 = v2 - p[V0]
     k = 1.0 + p[BETA1]
     c = p[ALPHA0] * (v1 - v2)
     out[0] = v1
-    out[1] = (-friction(w1, p[EPS], p[GAMMA]) - c - p[ALPHA1] * v1 - k * y1 - p[BETA2] * y1 ** 3 + y2) / p[XI1]
+    out[1] = (-f1 - c - p[ALPHA1] * v1 - k * y1 - p[BETA2] * y1 ** 3 + y2) / p[XI1]
     out[2] = v2
-    out[3] = (-p[BETA] * friction(w2, p[EPS], p[GAMMA]) + c - p[ALPHA2] * v2 - k * y2 - p[BETA2] * y2 ** 3 + y1) / p[XI2]
+    out[3] = (-p[BETA] * f2 + c - p[ALPHA2] * v2 - k * y2 - p[BETA2] * y2 ** 3 + y1) / p[XI2]
 
 
-@nb.njit(cache=True, _nrt=False)
-def jac(x, p, J):
-    y1, v1, y2, v2 = x[0], x[1], x[2], x[3]
+@nb.njit(cache=True, inline="always")
+def _jac_given(x, p, s1, s2, J):
+    """The Jacobian of Eq. (7) with the friction slopes f'(w_1) = s1 and f'(w_2) = s2 given."""
+    y1, y2 = x[0], x[2]
     k = 1.0 + p[BETA1]
     J[:, :] = 0.0
     J[0, 1] = 1.0
     J[2, 3] = 1.0
     J[1, 0] = (-k - 3.0 * p[BETA2] * y1 * y1) / p[XI1]
-    J[1, 1] = (-friction_slope(v1 - p[V0], p[EPS], p[GAMMA]) - p[ALPHA0] - p[ALPHA1]) / p[XI1]
+    J[1, 1] = (-s1 - p[ALPHA0] - p[ALPHA1]) / p[XI1]
     J[1, 2] = 1.0 / p[XI1]
     J[1, 3] = p[ALPHA0] / p[XI1]
     J[3, 0] = 1.0 / p[XI2]
     J[3, 1] = p[ALPHA0] / p[XI2]
     J[3, 2] = (-k - 3.0 * p[BETA2] * y2 * y2) / p[XI2]
-    J[3, 3] = (-p[BETA] * friction_slope(v2 - p[V0], p[EPS], p[GAMMA]) - p[ALPHA0] - p[ALPHA2]) / p[XI2]
+    J[3, 3] = (-p[BETA] * s2 - p[ALPHA0] - p[ALPHA2]) / p[XI2]
+
+
+@nb.njit(cache=True, _nrt=False)
+def rhs(x, p, out):
+    eps, gamma = p[EPS], p[GAMMA]
+    _rhs_given(x, p, friction(x[1] - p[V0], eps, gamma), friction(x[3] - p[V0], eps, gamma), out)
+
+
+@nb.njit(cache=True, _nrt=False)
+def jac(x, p, J):
+    eps, gamma = p[EPS], p[GAMMA]
+    _jac_given(x, p, friction_slope(x[1] - p[V0], eps, gamma), friction_slope(x[3] - p[V0], eps, gamma), J)
 
 
 @nb.njit(cache=True, _nrt=False)
 def rhs_jac(x, p, out, J):
     """rhs and jac in one call, each arctangent of the friction law evaluated once (they are
-    the dearest part of an evaluation); the same expressions as ``friction`` and
-    ``friction_slope``, so the values are bitwise those of ``rhs`` and ``jac``."""
-    y1, v1, y2, v2 = x[0], x[1], x[2], x[3]
+    the dearest part of an evaluation); bitwise the values of ``rhs`` and ``jac``."""
     eps, gamma = p[EPS], p[GAMMA]
-    k = 1.0 + p[BETA1]
-    w1 = v1 - p[V0]
-    w2 = v2 - p[V0]
-    a1 = math.atan(eps * w1)
-    a2 = math.atan(eps * w2)
-    d1 = 1.0 + gamma * abs(w1)
-    d2 = 1.0 + gamma * abs(w2)
-    s1 = 1.0 if w1 > 0.0 else (-1.0 if w1 < 0.0 else 0.0)
-    s2 = 1.0 if w2 > 0.0 else (-1.0 if w2 < 0.0 else 0.0)
-    c = p[ALPHA0] * (v1 - v2)
-    out[0] = v1
-    out[1] = (-(_TWO_OVER_PI * a1 / d1) - c - p[ALPHA1] * v1 - k * y1 - p[BETA2] * y1 ** 3 + y2) / p[XI1]
-    out[2] = v2
-    out[3] = (-p[BETA] * (_TWO_OVER_PI * a2 / d2) + c - p[ALPHA2] * v2 - k * y2 - p[BETA2] * y2 ** 3 + y1) / p[XI2]
-    slope1 = _TWO_OVER_PI * (eps / ((1.0 + (eps * w1) ** 2) * d1) - a1 * gamma * s1 / (d1 * d1))
-    slope2 = _TWO_OVER_PI * (eps / ((1.0 + (eps * w2) ** 2) * d2) - a2 * gamma * s2 / (d2 * d2))
-    J[:, :] = 0.0
-    J[0, 1] = 1.0
-    J[2, 3] = 1.0
-    J[1, 0] = (-k - 3.0 * p[BETA2] * y1 * y1) / p[XI1]
-    J[1, 1] = (-slope1 - p[ALPHA0] - p[ALPHA1]) / p[XI1]
-    J[1, 2] = 1.0 / p[XI1]
-    J[1, 3] = p[ALPHA0] / p[XI1]
-    J[3, 0] = 1.0 / p[XI2]
-    J[3, 1] = p[ALPHA0] / p[XI2]
-    J[3, 2] = (-k - 3.0 * p[BETA2] * y2 * y2) / p[XI2]
-    J[3, 3] = (-p[BETA] * slope2 - p[ALPHA0] - p[ALPHA2]) / p[XI2]
+    w1 = x[1] - p[V0]
+    w2 = x[3] - p[V0]
+    a1, d1 = math.atan(eps * w1), 1.0 + gamma * abs(w1)
+    a2, d2 = math.atan(eps * w2), 1.0 + gamma * abs(w2)
+    _rhs_given(x, p, _force(a1, d1), _force(a2, d2), out)
+    _jac_given(x, p, _slope(w1, eps, gamma, a1, d1), _slope(w2, eps, gamma, a2, d2), J)
 
 
 @nb.njit(cache=True, _nrt=False)
