@@ -869,7 +869,7 @@ def _lean_dp5(sid, x0, p, m, T, rtol, atol, hmax, A, b, e):
         steps += 1
         en = 0.0
         for r in range(N):
-            sc = atol + rtol * max(abs(z[r]), abs(zn[r]))
+            sc = (atol if r < n else max(atol, rtol)) + rtol * max(abs(z[r]), abs(zn[r]))   # as control.error_norm
             en += (err[r] / sc) ** 2
         en = math.sqrt(en / N)
         accepted = en <= 1.0

@@ -174,11 +174,13 @@ def test_event_times_converge_under_tolerance_refinement():
     T = sm.t_release + 6 * sm.period + 0.3 * sm.slip
     errs = []
     for rtol in (1e-6, 1e-8, 1e-10):
-        run = _exact(sm.params, sm.x0, _settings(T, m=1, rtol=rtol, section="y1dot=0.5:+"))
+        # h_max far above the steps: the tolerance alone sets them (at the default h_max = 0.1
+        # the steps of rtol >= 1e-7 are all h_max here, and so are the errors)
+        run = _exact(sm.params, sm.x0, _settings(T, m=1, rtol=rtol, section="y1dot=0.5:+", h_max=10.0))
         assert len(run.poincare) == 6
         errs.append(max(np.max(np.abs(run.poincare[:, 0] - sm.onsets(6))),
                         abs(run.stick_time[0] - (sm.t_release + 6 * sm.stick))))
-    assert errs[0] < 1e-5 and errs[2] < 1e-8, errs
+    assert errs[0] < 1e-4 and errs[2] < 1e-8, errs
     assert errs[1] < errs[0] / 5 and errs[2] < errs[1] / 5, errs
 
 

@@ -97,3 +97,24 @@ def test_friction_curvature_matches_differences_of_the_slope():
     jump = friction_curvature(tiny, eps, gamma) - friction_curvature(-tiny, eps, gamma)
     assert jump == pytest.approx(-8.0 * eps * gamma / np.pi, rel=1e-6)
     assert friction_curvature(0.0, eps, gamma) == 0.0
+
+
+@pytest.mark.parametrize("name", SMOOTH)
+def test_hessian_tensor_contracts_to_hess_vec(name):
+    """kernels.hessian's tensor T[i, j, k] = d2 f_i / dx_j dx_k (the stick-slip model's own
+    four entries, the generic probing elsewhere) gives sum_jk T[:, j, k] v_j u_k = H(v) u."""
+    system = get_system(name)
+    rng = np.random.default_rng(9)
+    p = _params(system)
+    n = system.dim
+    T = np.full((n + 1, n, n), np.nan)       # the extra slab must stay untouched
+    scratch = np.empty((3, n))
+    out = np.empty(n)
+    for x in _random_states(system, rng, k=5):
+        kernels.hessian(system.sid, x, p, T, scratch[0], scratch[1], scratch[2])
+        assert np.isnan(T[n]).all()
+        np.testing.assert_array_equal(T[:n], T[:n].transpose(0, 2, 1))
+        v, u = rng.normal(size=(2, n))
+        kernels.hess_vec(system.sid, x, p, v, u, out)
+        np.testing.assert_allclose(np.einsum("ijk,j,k->i", T[:n], v, u), out, rtol=1e-12,
+                                   atol=1e-12 * max(1.0, np.max(np.abs(out))))

@@ -141,12 +141,12 @@ def _kernel_arrays(n, m):
     N = n * (1 + m) + 1
     return dict(K=np.zeros((S + 1, N)), W=np.zeros((S + 1, N)), z_new=np.zeros(N), z_tmp=np.zeros(N),
                 err=np.zeros(N), J=np.zeros((n, n)), LU=np.zeros((n, n)), piv=np.zeros(n, dtype=np.int64),
-                counts=np.zeros(2, dtype=np.int64))
+                Hs=np.zeros((n + max(m, 1), n, n)), counts=np.zeros(2, dtype=np.int64))
 
 
 def _kernel_step(sid, p, z, h, n, m, need_div, w):
     ros_step(sid, p, z, h, A_PACK, B_PACK, C_PACK, E_PACK, n, m, need_div, w["K"], w["W"], w["z_new"],
-             w["z_tmp"], w["err"], w["J"], w["LU"], w["piv"], w["counts"])
+             w["z_tmp"], w["err"], w["J"], w["LU"], w["piv"], w["Hs"], w["counts"])
 
 
 def test_kernel_is_the_reference_step_with_the_filtered_error():
@@ -295,7 +295,7 @@ def test_l_stable_on_a_stiff_forced_problem_without_step_size_collapse():
         T = _pr_j(Y)
         y1, raw = u_form_step(_pr_f, T, Y, h)
         est = np.linalg.solve(np.eye(2) - h * TAB.gamma * T, raw)
-        en = error_norm(est, Y, y1, 1, rtol, atol)
+        en = error_norm(est, Y, y1, 1, rtol, atol, 1)
         ok = en <= 1.0
         fac = pi_factor(en, err_old, 3.0, ok)
         if ok:
@@ -594,12 +594,12 @@ def _rodas_fixed_steps(system, z0, T, nsteps, m, c_packed=C5):
     N = z0.size
     w = dict(K=np.zeros((S5 + 1, N)), W=np.zeros((S5 + 1, N)), z_new=np.zeros(N), z_tmp=np.zeros(N),
              err=np.zeros(N), J=np.zeros((n, n)), LU=np.zeros((n, n)), piv=np.zeros(n, dtype=np.int64),
-             counts=np.zeros(2, dtype=np.int64))
+             Hs=np.zeros((n + max(m, 1), n, n)), counts=np.zeros(2, dtype=np.int64))
     z = z0.copy()
     extended_rhs(sy.sid, p, z, n, m, True, w["K"][0], w["J"])
     for _ in range(nsteps):
         ros_step(sy.sid, p, z, T / nsteps, A5, B5, c_packed, E5, n, m, True, w["K"], w["W"], w["z_new"],
-                 w["z_tmp"], w["err"], w["J"], w["LU"], w["piv"], w["counts"])
+                 w["z_tmp"], w["err"], w["J"], w["LU"], w["piv"], w["Hs"], w["counts"])
         z[:] = w["z_new"]
         w["K"][0] = w["K"][S5]
     return z

@@ -6,6 +6,13 @@ Wanner, Solving ODEs I, 1993, Eq. II.4.11). Controlled are the state and, by def
 tangent vectors: with the state alone controlled the tangent dynamics of a sticking mass are
 integrated far outside their stability region and lambda1 comes out wrong by orders of
 magnitude (SPEC, numerical pitfalls).
+
+The tangent components (index >= n_state) are scaled with atol_t = max(atol, rtol): after each
+re-orthonormalisation a tangent vector has norm 1, and what log r_kk needs is its error
+relative to that norm, not each small component (those along the contracting directions) to
+the absolute accuracy of the state. The state's atol would ask 1e-10 of them at the default
+settings, and with it Rodas5P took 1.7-1.8x the steps on the sticking cases of
+benchmarks/stiff.py; at equal lambda1 error the scaled norm is 1.4-1.5x cheaper (Figs. 7, 17).
 """
 import math
 
@@ -20,10 +27,13 @@ PI_BETA = 0.04      # Gustafsson's PI term as in DOPRI5
 
 
 @nb.njit(cache=True, _nrt=False)
-def error_norm(err_vec, z_old, z_new, n_controlled, rtol, atol):
+def error_norm(err_vec, z_old, z_new, n_controlled, rtol, atol, n_state):
+    """The weighted RMS norm over the first n_controlled components, the first n_state of them
+    (the state) with atol, the rest (tangent vectors) with max(atol, rtol)."""
     s = 0.0
+    atol_t = max(atol, rtol)
     for i in range(n_controlled):
-        sc = atol + rtol * max(abs(z_old[i]), abs(z_new[i]))
+        sc = (atol if i < n_state else atol_t) + rtol * max(abs(z_old[i]), abs(z_new[i]))
         r = err_vec[i] / sc
         s += r * r
     return math.sqrt(s / n_controlled)

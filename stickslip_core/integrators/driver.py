@@ -198,6 +198,7 @@ def advance(sid, p, A, b, c, e, P, q, cfg, icfg, z, t0, t1, accumulate, acc, poi
     controller state, all updated in place.
     """
     n = poinc.shape[1] - 1
+    m = icfg[L.N_TANGENT]
     s = b.size
     N = z.size
     K = np.empty((s + 1, N))
@@ -209,15 +210,16 @@ def advance(sid, p, A, b, c, e, P, q, cfg, icfg, z, t0, t1, accumulate, acc, poi
     W = np.empty((s + 1, N))     # Rosenbrock stage increments
     LU = np.empty((n, n))
     piv = np.empty(n, dtype=np.int64)
+    Hs = np.empty((n + max(m, 1), n, n))   # Rosenbrock second-derivative work
     w = np.empty(2)
     counts = np.zeros(2, dtype=np.int64)  # rhs, jac evaluations in this call
     return _advance(sid, p, A, b, c, e, P, q, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats, cstate,
-                    K, z_new, z_tmp, err, f, J, W, LU, piv, w, counts)
+                    K, z_new, z_tmp, err, f, J, W, LU, piv, Hs, w, counts)
 
 
 @nb.njit(cache=True, _nrt=False)
 def _advance(sid, p, A, b, c, e, P, q, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats, cstate,
-             K, z_new, z_tmp, err, f, J, W, LU, piv, w, counts):
+             K, z_new, z_tmp, err, f, J, W, LU, piv, Hs, w, counts):
     """The loop of ``advance`` on the work arrays it allocated. Compiled without numba's
     reference counting (``_nrt=False``), as is everything it calls: it allocates nothing, and
     the atomic increments and decrements of the arrays' reference counts at every call and view
@@ -275,7 +277,7 @@ def _advance(sid, p, A, b, c, e, P, q, cfg, icfg, z, t0, t1, accumulate, acc, po
         if family == L.FAMILY_ERK:
             erk_step(sid, p, z, h_try, A, b, e, n, m, need_div, K, z_new, z_tmp, err, J, counts, f)
         else:
-            ros_step(sid, p, z, h_try, A, b, c, e, n, m, need_div, K, W, z_new, z_tmp, err, J, LU, piv, counts)
+            ros_step(sid, p, z, h_try, A, b, c, e, n, m, need_div, K, W, z_new, z_tmp, err, J, LU, piv, Hs, counts)
             stats[L.N_DECOMP] += 1
         stats[L.N_STEPS] += 1
 
@@ -294,7 +296,7 @@ def _advance(sid, p, A, b, c, e, P, q, cfg, icfg, z, t0, t1, accumulate, acc, po
             accepted = finite and incr < rtol
             fac = paper_factor(incr, rtol) if finite else 0.1
         else:
-            en = error_norm(err, z, z_new, n_ctl, rtol, atol) if finite else math.inf
+            en = error_norm(err, z, z_new, n_ctl, rtol, atol, n) if finite else math.inf
             finite = finite and math.isfinite(en)
             accepted = finite and en <= 1.0
             fac = pi_factor(en, err_old, q, accepted) if finite else 0.1

@@ -90,7 +90,7 @@ _N_STATE = 4
 _KIND_SLIP, _KIND_STICK = 0, 1
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def _mode_rhs(p, mode, z, n, m, out, J):
     """out = F_mode(z) for the extended state; J = J_mode(x) on exit."""
     sx.rhs(z[:n], p, mode, out[:n])
@@ -99,7 +99,7 @@ def _mode_rhs(p, mode, z, n, m, out, J):
     out[out.size - 1] = tr
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def _mode_step(p, mode, z, h, A, b, e, n, m, K, z_new, z_tmp, err, J):
     """One explicit RK step of the mode's field, with ``erk.erk_step``'s conventions
     (K[0] = F(z) on entry; K[s] = F(z_new), J = J(z_new), err = h sum e_j K_j on exit)."""
@@ -127,7 +127,7 @@ def _mode_step(p, mode, z, h, A, b, e, n, m, K, z_new, z_tmp, err, J):
 
 # ----------------------------------------------------------------------------- event functions
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def _g(kind, i, sigma, theta, h, z0, z1, K, s, P, p, xw):
     """Event function of contact i on the interpolant at theta, positive while no event is due:
     sigma w_i for a contact slipping on branch sigma, limit_i - |F_i| for a stuck one."""
@@ -137,7 +137,7 @@ def _g(kind, i, sigma, theta, h, z0, z1, K, s, P, p, xw):
     return sx.static_limit(i, p) - abs(sx.holding_force(i, xw, p))
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def _probe(kind, i, sigma, want_positive, h, z0, z1, K, s, P, p, xw):
     """Golden-section search of the interpolated event function on [0, 1] for its maximum
     (want_positive) or minimum, stopping at the first point of the wanted strict sign.
@@ -169,7 +169,7 @@ def _probe(kind, i, sigma, want_positive, h, z0, z1, K, s, P, p, xw):
     return c if gc >= gd else d
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def _release_root(i, ta, tb, ga, gb, h, z0, z1, K, s, P, p, xw):
     """Root of limit_i - |F_i(x(theta))| in [ta, tb] (ga > 0 > gb) by the Illinois method,
     kept bracketed; returns the bracket end past the threshold (|F_i| > limit_i strictly),
@@ -195,7 +195,7 @@ def _release_root(i, ta, tb, ga, gb, h, z0, z1, K, s, P, p, xw):
     return tb
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def _slip_event(i, sigma, h, z0, z1, K, s, P, p, xw):
     """Earliest theta in (0, 1] at which contact i, slipping on branch sigma, reaches w_i = 0."""
     k = sx.velocity_index(i)
@@ -225,7 +225,7 @@ def _slip_event(i, sigma, h, z0, z1, K, s, P, p, xw):
     return _NO_EVENT
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def _stick_event(i, h, z0, z1, K, s, P, p, xw):
     """Earliest theta in (0, 1] at which stuck contact i's holding force reaches its limit."""
     lim = sx.static_limit(i, p)
@@ -256,7 +256,7 @@ def _stick_event(i, h, z0, z1, K, s, P, p, xw):
 
 # ----------------------------------------------------------------------------- transitions
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def _n_stuck(mode):
     c = 0
     for i in range(mode.size):
@@ -265,7 +265,7 @@ def _n_stuck(mode):
     return c
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def _project_stuck(i, z, n, m, mode, live, accumulate, acc):
     """Saltation of a stick onset of contact i, S = I - e_v e_v^T: zero the stuck velocity's
     component of every tangent vector; the phase volume collapses (tau = -inf). Tangent
@@ -286,7 +286,7 @@ def _project_stuck(i, z, n, m, mode, live, accumulate, acc):
     return live
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def _arrive(i, p, z, n, m, mode, live, accumulate, acc):
     """Contact i, slipping on branch mode[i], has reached w_i = 0 at z: stick if the holding
     force is admissible, else pass through to the other branch (saltation a+/a-)."""
@@ -311,7 +311,7 @@ def _arrive(i, p, z, n, m, mode, live, accumulate, acc):
     return live
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def _release(i, p, z, n, m, mode, live, accumulate):
     """Stuck contact i releases in the direction of its holding force (S = I). During a
     transient a collapsed tangent direction is revived along the released velocity."""
@@ -327,7 +327,7 @@ def _release(i, p, z, n, m, mode, live, accumulate):
     return live
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def _settle(p, z, n, m, mode, live, accumulate, acc, f):
     """Apply every transition already due at z: a stuck contact whose holding force is beyond
     its limit (or on it and moving outward) releases; a slipping contact found past w = 0
@@ -354,7 +354,7 @@ def _settle(p, z, n, m, mode, live, accumulate, acc, f):
     return live
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def infer_mode(x, p, mode):
     """Mode of the state x (the Filippov convention): w_i != 0 slips on sgn w_i; w_i == 0
     sticks if |F_i| <= limit_i, else slips on sgn F_i."""
@@ -377,19 +377,10 @@ def infer_mode(x, p, mode):
 
 @nb.njit(cache=True)
 def _advance(A, b, e, P, q, p, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats, cstate):
+    """Allocate the work arrays and run ``_loop`` on them."""
     n = _N_STATE
-    m = icfg[L.N_TANGENT]
-    sec_k = icfg[L.SECTION_INDEX]
-    sec_dir = icfg[L.SECTION_DIRECTION]
-    sec_c = cfg[L.SECTION_VALUE]
-    tan_err = icfg[L.TANGENT_IN_ERROR] != 0
-    rtol = cfg[L.RTOL]
-    atol = cfg[L.ATOL]
-    hmax = cfg[L.H_MAX]
-    escape = cfg[L.ESCAPE_NORM]
     s = b.size
     N = z.size
-
     K = np.zeros((s + 2, N))           # row s + 1: slope at a cut point (sections of a cut step)
     Psub = np.zeros((s + 2, P.shape[1]))
     z_new = np.empty(N)
@@ -402,6 +393,27 @@ def _advance(A, b, e, P, q, p, cfg, icfg, z, t0, t1, accumulate, acc, poinc, sta
     mode = np.zeros(sx.N_CONTACTS, dtype=np.int64)
     hit = np.zeros(sx.N_CONTACTS, dtype=np.bool_)
     th_c = np.empty(sx.N_CONTACTS)
+    return _loop(A, b, e, P, q, p, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats, cstate,
+                 K, Psub, z_new, z_tmp, z_ev, err, J, xw, f, mode, hit, th_c)
+
+
+@nb.njit(cache=True, _nrt=False)
+def _loop(A, b, e, P, q, p, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats, cstate,
+          K, Psub, z_new, z_tmp, z_ev, err, J, xw, f, mode, hit, th_c):
+    """The event-driven loop on the work arrays of ``_advance``, compiled without reference
+    counting as ``driver._advance`` is (everything it calls too)."""
+    n = _N_STATE
+    m = icfg[L.N_TANGENT]
+    sec_k = icfg[L.SECTION_INDEX]
+    sec_dir = icfg[L.SECTION_DIRECTION]
+    sec_c = cfg[L.SECTION_VALUE]
+    tan_err = icfg[L.TANGENT_IN_ERROR] != 0
+    rtol = cfg[L.RTOL]
+    atol = cfg[L.ATOL]
+    hmax = cfg[L.H_MAX]
+    escape = cfg[L.ESCAPE_NORM]
+    s = b.size
+    N = z.size
     n_rhs = 0
 
     # Live tangent vectors are the leading nonzero ones; dead (collapsed) ones are zero.
@@ -475,7 +487,7 @@ def _advance(A, b, e, P, q, p, cfg, icfg, z, t0, t1, accumulate, acc, poinc, sta
             if not math.isfinite(z_new[r]):
                 finite = False
                 break
-        en = error_norm(err, z, z_new, n_ctl, rtol, atol) if finite else math.inf
+        en = error_norm(err, z, z_new, n_ctl, rtol, atol, n) if finite else math.inf
         finite = finite and math.isfinite(en)
         accepted = finite and en <= 1.0
         fac = pi_factor(en, err_old, q, accepted) if finite else 0.1

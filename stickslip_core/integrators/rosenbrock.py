@@ -30,7 +30,9 @@ and T is one of two matrices, chosen by the tableau (``c[s + 1]``):
 Either way every stage needs only one n x n LU of (I/(h gamma) - J(x)): the solve with
 (I/(h gamma) - T) is a block forward substitution, the state block first, then each tangent
 block with its right-hand side augmented by H(v_k) w_x, then tau = h gamma (r_tau + g . w_x).
-g is assembled once per step from n (n + 1) / 2 calls of hess_vec (``trace_gradient``).
+The second derivatives are taken once per step at z's state (``second_derivatives``: the
+tensor of ``kernels.hessian``, H(v_k) as n x n matrices, and g), so a stage costs no
+second-derivative evaluation, each of which costs the friction law's arctangents.
 
 Where the state lies exactly on the fixed space of a pairwise permutation symmetry of the
 field (the subspace y1 = y2 of the symmetric stick-slip model), each solve is symmetrised so
@@ -40,12 +42,13 @@ Conventions shared with ``erk_step``: on entry K[0] = F(z), and J may be stale (
 rejected step it belongs to the rejected trial point), so J(x) is re-evaluated here; on exit
 z_new is the proposed solution, err the embedded error estimate (same layout as z), K[s] =
 F(z_new) and J = J(x_new) when F needs the Jacobian (m > 0 or the divergence), W[i] = u_i
-(W[s] is scratch); counts[0] += RHS evaluations, counts[1] += Jacobian evaluations
-(hess_vec calls are not counted). K[1..s-1] hold the stage derivatives F(stage i), except
+(W[s] is scratch), Hs (n + max(m, 1), n, n) the second-derivative work of
+``second_derivatives``; counts[0] += RHS evaluations, counts[1] += Jacobian evaluations
+(second-derivative evaluations are not counted). K[1..s-1] hold the stage derivatives F(stage i), except
 for a method with its own dense output (``tableaus.RosenbrockTableau``, q rows H): there the
 step leaves (z_new - z)/h in K[1] and D_r/h = sum_j H_rj u_j / h in K[1 + r], which the
 tableau's P turns into its continuous extension in ``dense.dense_component``. K[s] is scratch
-during the stages (g and the hess_vec output) until F(z_new) is stored there.
+during the stages (g) until F(z_new) is stored there.
 On a singular iteration matrix z_new is set to nan, which the driver rejects (step / 10).
 """
 import math
@@ -146,39 +149,45 @@ def state_swap(z, f, J, n, sigma):
 
 
 @nb.njit(cache=True, _nrt=False)
-def trace_gradient(sid, x, p, n, g, ei, ek, out):
-    """g_k = d(tr J)/dx_k = sum_i d2 f_i / dx_i dx_k = sum_i (H(e_i) e_k)_i; ei, ek, out are
-    n-vectors of scratch. The second derivatives are symmetric, so the call for the pair
-    (i, k) also gives (H(e_k) e_i)_k = out_k: n (n + 1) / 2 calls of hess_vec."""
-    for r in range(n):
-        ei[r] = 0.0
-        ek[r] = 0.0
-        g[r] = 0.0
-    for i in range(n):
-        ei[i] = 1.0
-        for k in range(i, n):
-            ek[k] = 1.0
-            sysk.hess_vec(sid, x, p, ei, ek, out)
-            g[k] += out[i]
-            if k != i:
-                g[i] += out[k]
-            ek[k] = 0.0
-        ei[i] = 0.0
+def second_derivatives(sid, z, p, n, m, need_div, Hs, g, u, v, out):
+    """What the exact extended Jacobian needs of the second derivatives at z's state, once per
+    step: the tensor T[i, j, k] = d2 f_i / dx_j dx_k into Hs[0..n-1] (``kernels.hessian``),
+    for each tangent vector v_k of z the matrix H(v_k) = sum_j T[:, j, :] (v_k)_j into
+    Hs[n + k], and, with the divergence, g = grad tr J (g_k = sum_i T[i, i, k]). Every stage
+    then applies H(v_k) to its state block by an n x n product instead of a hess_vec call
+    (u, v, out: n-vector scratch for the generic tensor)."""
+    sysk.hessian(sid, z, p, Hs, u, v, out)
+    for k in range(m):
+        base = n + k * n
+        for i in range(n):
+            for l in range(n):
+                acc = 0.0
+                for j in range(n):
+                    acc += Hs[i, j, l] * z[base + j]
+                Hs[n + k, i, l] = acc
+    if need_div:
+        for k in range(n):
+            acc = 0.0
+            for i in range(n):
+                acc += Hs[i, i, k]
+            g[k] = acc
 
 
 @nb.njit(cache=True, _nrt=False)
-def coupled_solve(sid, p, z, n, m, exact, need_div, LU, piv, x, hg, g, hv):
+def coupled_solve(n, m, exact, need_div, LU, piv, x, hg, g, Hs):
     """The tangent and tau blocks of (I/(h gamma) - T) w = x, in place, once the state block
     x[:n] holds w_x: with the exact extended Jacobian each tangent right-hand side gains
-    H(v_k) w_x (v_k from z, H at z's state; hv is n-vector scratch) and tau = h gamma (x_tau +
-    g . w_x); with the block-diagonal T the blocks decouple and tau = h gamma x_tau."""
+    H(v_k) w_x (the matrices of ``second_derivatives``) and tau = h gamma (x_tau + g . w_x);
+    with the block-diagonal T the blocks decouple and tau = h gamma x_tau."""
     last = x.size - 1
     for k in range(m):
         base = n + k * n
         if exact:
-            sysk.hess_vec(sid, z[:n], p, z[base:base + n], x[:n], hv)
             for r in range(n):
-                x[base + r] += hv[r]
+                acc = 0.0
+                for l in range(n):
+                    acc += Hs[n + k, r, l] * x[l]
+                x[base + r] += acc
         lu_solve(LU, n, piv, x, base)
     acc = x[last]
     if exact and need_div:
@@ -188,7 +197,7 @@ def coupled_solve(sid, p, z, n, m, exact, need_div, LU, piv, x, hg, g, hv):
 
 
 @nb.njit(cache=True, _nrt=False)
-def ros_step(sid, p, z, h, A, b, c, e, n, m, need_div, K, W, z_new, z_tmp, err, J, LU, piv, counts):
+def ros_step(sid, p, z, h, A, b, c, e, n, m, need_div, K, W, z_new, z_tmp, err, J, LU, piv, Hs, counts):
     """One Rosenbrock(-W) step of size h from z; see the module docstring for the arrays.
 
     A: (2s + q) x s, rows 0..s-1 the stage coefficients a_ij, rows s..2s-1 the coupling c_ij,
@@ -216,13 +225,12 @@ def ros_step(sid, p, z, h, A, b, c, e, n, m, need_div, K, W, z_new, z_tmp, err, 
             err[r] = math.inf
         return
     # Scratch: W[s] (the stages use W[0..s-1]) holds the state permutation symmetry; K[s]
-    # (free until F(z_new)) holds g = grad tr J and the hess_vec output.
+    # (free until F(z_new)) holds g = grad tr J.
     sigma = W[s]
     symmetric = state_swap(z, K[0], J, n, sigma)
-    g = K[s, :n]
-    hv = K[s, n:2 * n] if N >= 2 * n else K[s, :n]   # m = 0: no tangent block needs it
-    if exact and need_div:
-        trace_gradient(sid, z[:n], p, n, g, z_tmp[:n], err[:n], z_new[:n])
+    g = K[s]
+    if exact and (m > 0 or need_div):
+        second_derivatives(sid, z, p, n, m, need_div, Hs, g, z_tmp, err, z_new)
     for i in range(s):
         if i > 0:
             for r in range(N):
@@ -251,7 +259,7 @@ def ros_step(sid, p, z, h, A, b, c, e, n, m, need_div, K, W, z_new, z_tmp, err, 
                     mean = 0.5 * (W[i, a] + W[i, sa])
                     W[i, a] = mean
                     W[i, sa] = mean
-        coupled_solve(sid, p, z, n, m, exact, need_div, LU, piv, W[i], hg, g, hv)
+        coupled_solve(n, m, exact, need_div, LU, piv, W[i], hg, g, Hs)
     for r in range(N):
         acc = 0.0
         ae = 0.0
@@ -269,7 +277,7 @@ def ros_step(sid, p, z, h, A, b, c, e, n, m, need_div, K, W, z_new, z_tmp, err, 
         # non-stiff components as they are (factor 1 + O(h gamma |J|)). Rodas5P's embedded
         # solution is stiffly accurate (L-stable) itself and needs no filter.
         lu_solve(LU, n, piv, err, 0)
-        coupled_solve(sid, p, z, n, m, exact, need_div, LU, piv, err, hg, g, hv)
+        coupled_solve(n, m, exact, need_div, LU, piv, err, hg, g, Hs)
         for r in range(N):
             err[r] /= hg
     for q in range(n_dense):

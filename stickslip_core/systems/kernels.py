@@ -5,7 +5,8 @@ The integrators receive the id as a plain integer and call ``rhs(sid, ...)``: a 
 function passed as an argument, or a jitclass, would make numba miss its on-disk cache in
 every new process, so the selection is a branch on a compile-time table instead.
 Adding a system means adding one branch to each of rhs, jac and hess_vec here (and to
-rhs_jac where the system shares work between its RHS and Jacobian) and one registry entry.
+rhs_jac or hessian where the system has a cheaper way than the generic one) and one registry
+entry.
 """
 import numba as nb
 
@@ -65,6 +66,31 @@ def hess_vec(sid, x, p, v, u, out):
         harmonic.hess_vec(x, p, v, u, out)
     else:
         hyperrossler.hess_vec(x, p, v, u, out)
+
+
+@nb.njit(cache=True, _nrt=False)
+def hessian(sid, x, p, T, u, v, out):
+    """T[i, j, k] = d2 f_i / dx_j dx_k at x, for i, j, k < n = T.shape[1] (T may have more
+    slabs: only the first n are written). The stick-slip model writes its four nonzero second
+    derivatives directly; any other system is probed with hess_vec on pairs of unit vectors,
+    n (n + 1) / 2 calls (the derivatives are symmetric in j, k); u, v, out are n-vector scratch."""
+    if sid == STICKSLIP:
+        stickslip.hessian(x, p, T)
+        return
+    n = T.shape[1]
+    for r in range(n):
+        u[r] = 0.0
+        v[r] = 0.0
+    for j in range(n):
+        u[j] = 1.0
+        for k in range(j, n):
+            v[k] = 1.0
+            hess_vec(sid, x, p, u, v, out)
+            for i in range(n):
+                T[i, j, k] = out[i]
+                T[i, k, j] = out[i]
+            v[k] = 0.0
+        u[j] = 0.0
 
 
 @nb.njit(cache=True, _nrt=False)

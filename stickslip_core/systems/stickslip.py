@@ -142,6 +142,20 @@ def hess_vec(x, p, v, u, out):
 
 
 @nb.njit(cache=True, _nrt=False)
+def hessian(x, p, T):
+    """T[i, j, k] = d2 f_i / dx_j dx_k (the tensor of ``hess_vec``, whose four nonzero entries
+    these are), for i, j, k < 4."""
+    for i in range(4):
+        for j in range(4):
+            for k in range(4):
+                T[i, j, k] = 0.0
+    T[1, 1, 1] = -friction_curvature(x[1] - p[V0], p[EPS], p[GAMMA]) / p[XI1]
+    T[1, 0, 0] = -6.0 * p[BETA2] * x[0] / p[XI1]
+    T[3, 3, 3] = -p[BETA] * friction_curvature(x[3] - p[V0], p[EPS], p[GAMMA]) / p[XI2]
+    T[3, 2, 2] = -6.0 * p[BETA2] * x[2] / p[XI2]
+
+
+@nb.njit(cache=True, _nrt=False)
 def slip_velocities(x, p, out):
     """Relative velocities w_i = y_i' - v0 of the two contacts (for the stick fraction)."""
     out[0] = x[1] - p[V0]

@@ -1,0 +1,110 @@
+"""CPU time per point of the default scenes, with lambda1 over 2000 time units.
+
+The issue's floor: no point of the default scenes (those of ``config/config.yaml``: Figs. 28,
+12(a), 12(b) and the xi2 x gamma chaos map, at eps = 1e3) takes more than 1 s of CPU for 2000
+time units with lambda1. For an evenly spaced sample of each scene's grid (``--per-axis``
+points per swept axis) it runs ``compute_point`` with the scene's parameters and initial
+condition, the default settings (rtol 1e-8, atol 1e-10, h_max 0.1, tangent vector in the
+error control) and exponents = 1, transient 500, time 2000 (no early stop), by ``auto`` and,
+side by side, by ``dp5`` and ``rodas5p`` (``--methods``, each stopped after ``--max-wall``
+seconds, status ``max_wall``): so the table also shows where the automatic choice is not the
+cheaper of the two.
+
+Prints the table and a summary per scene and method (median, largest, share of points over
+1 s) and writes ``benchmarks/out/scene_points.csv``. Run from the repository root:
+``nice .venv/bin/python benchmarks/scene_points.py [--per-axis 5] [--scenes fig28,chaos_xi2_gamma]``.
+"""
+import argparse
+import os
+import platform
+import statistics
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import bench_common as bc  # noqa: E402
+from stickslip_core.point import compute_point  # noqa: E402
+from stickslip_core.scene import load_scene  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+FIELDS = ("scene", "point", "method", "method_used", "cpu_s", "wall_s", "n_steps", "status", "regime", "lambda1",
+          "stick1", "stick2")
+FLOOR_S = 1.0
+
+
+def default_scenes():
+    """name -> scene path of the default run (config/config.yaml)."""
+    cfg = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
+    return {name: ROOT / entry["scene"] for name, entry in cfg["scenes"].items()}
+
+
+def sample(scene, per_axis):
+    """Evenly spaced grid indices, per_axis per swept axis (all of a shorter axis)."""
+    picks = [sorted({int(round(i)) for i in np.linspace(0, len(a) - 1, min(per_axis, len(a)))}) for a in scene.axes]
+    wanted = {tuple(ix) for ix in np.array(np.meshgrid(*picks, indexing="ij")).reshape(len(picks), -1).T}
+    return [pt for pt in scene.points() if tuple(pt.index) in wanted]
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--per-axis", type=int, default=5)
+    ap.add_argument("--max-wall", type=float, default=10.0,
+                    help="wall-clock limit per run of the side-by-side methods (not of auto), s")
+    ap.add_argument("--scenes", default="", help="comma-separated names (default: every scene of config.yaml)")
+    ap.add_argument("--methods", default="auto,dp5,rodas5p")
+    ap.add_argument("--transient", type=float, default=500.0)
+    ap.add_argument("--time", type=float, default=2000.0)
+    ap.add_argument("--out", default=str(Path(__file__).parent / "out" / "scene_points.csv"))
+    args = ap.parse_args(argv)
+    scenes = default_scenes()
+    names = [s for s in args.scenes.split(",") if s] or list(scenes)
+    methods = [m for m in args.methods.split(",") if m]
+    rows = []
+    for name in names:
+        scene = load_scene(scenes[name])
+        pts = sample(scene, args.per_axis)
+        for pt in pts:
+            label = " ".join(f"{a.name}={pt.params[a.name]:.4g}" for a in scene.axes)
+            for meth in methods:
+                s = replace(scene.settings, method=meth, exponents=1, transient=args.transient, time=args.time,
+                            target_stderr=0.0, stop_when_periodic=False,
+                            max_wall=0.0 if meth == "auto" else args.max_wall)
+                c0, w0 = time.process_time(), time.perf_counter()
+                res = compute_point(scene.system, pt.params, scene.x0, s)
+                cpu, wall = time.process_time() - c0, time.perf_counter() - w0
+                rows.append(dict(scene=name, point=label, method=meth, method_used=res.method, cpu_s=cpu, wall_s=wall,
+                                 n_steps=res.stats["n_steps"], status=res.status, regime=res.regime,
+                                 lambda1=float(res.exponents[0]), stick1=float(res.stick_fraction[0]),
+                                 stick2=float(res.stick_fraction[1])))
+                r = rows[-1]
+                print(f"{name:16s} {label:24s} {meth:8s} -> {r['method_used']:8s} {cpu:7.3f} s {r['n_steps']:9d} steps "
+                      f"{r['regime']:15s} lambda1 {r['lambda1']:+.4f} stick {r['stick1']:.2f}/{r['stick2']:.2f}",
+                      flush=True)
+    print(f"\nCPU s per point, exponents 1, transient {args.transient:g} + time {args.time:g}; floor {FLOOR_S:g} s; "
+          f"{platform.machine()}, {os.cpu_count()} cpus")
+    print(f"{'scene':16s} {'method':8s} {'points':>6s} {'median':>8s} {'max':>8s} {'> floor':>8s} {'auto/best':>9s}")
+    for name in names:
+        for meth in methods:
+            sel = [r for r in rows if r["scene"] == name and r["method"] == meth]
+            if not sel:
+                continue
+            cpus = [r["cpu_s"] for r in sel]
+            ratio = ""
+            if meth == "auto" and {"dp5", "rodas5p"} <= set(methods):
+                best = [min(r["cpu_s"] for r in rows if r["scene"] == name and r["point"] == a["point"]
+                            and r["method"] in ("dp5", "rodas5p")) for a in sel]
+                ratio = f"{sum(cpus) / sum(best):9.2f}"
+            print(f"{name:16s} {meth:8s} {len(sel):6d} {statistics.median(cpus):8.3f} {max(cpus):8.3f} "
+                  f"{sum(c > FLOOR_S for c in cpus):8d} {ratio}")
+    bc.write_csv(Path(args.out), rows, FIELDS)
+    print(f"written {args.out}")
+
+
+if __name__ == "__main__":
+    main()
