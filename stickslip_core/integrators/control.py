@@ -18,7 +18,6 @@ import math
 
 import numba as nb
 
-from . import layout as L
 
 SAFETY = 0.9
 FAC_MIN = 0.2       # largest shrink per step
