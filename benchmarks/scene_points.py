@@ -67,9 +67,9 @@ def main(argv=None):
     methods = [m for m in args.methods.split(",") if m]
     rows = []
     first = load_scene(scenes[names[0]])
-    for meth in methods:      # compile or load the kernels outside the timings
+    for meth in methods:      # compile or load every kernel (integrator, sections, regimes) outside the timings
         compute_point(first.system, first.params, first.x0, replace(first.settings, method=meth, exponents=1,
-                                                                    transient=0.0, time=1.0))
+                                                                    transient=0.0, time=50.0))
     for name in names:
         scene = load_scene(scenes[name])
         pts = sample(scene, args.per_axis)

@@ -7,7 +7,7 @@ from dataclasses import asdict, dataclass, fields, replace
 
 from .errors import InputError
 
-METHOD_NAMES = ("auto", "dp5", "rk4", "paper", "ros34pw2", "rodas5p", "exact")
+METHOD_NAMES = ("auto", "dp5", "dop853", "rk4", "paper", "ros34pw2", "rodas5p", "exact")
 # Upper limits of the integer settings: max_steps is an int64 in the kernels; max_poincare rows of
 # (1 + n) float64 are allocated per point (1e8: 4 GB); each of n_history segments is a Python-level
 # call; max_period bounds the period search.

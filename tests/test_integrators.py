@@ -6,21 +6,24 @@ import pytest
 
 from stickslip_core.integrators import METHODS, layout as L, tableau_arrays
 from stickslip_core.integrators.driver import advance
-from stickslip_core.integrators.tableaus import DP5, RK4
+from stickslip_core.integrators.tableaus import DOP853, DP5, RK4
 from stickslip_core.orbit import run_orbit
 from stickslip_core.settings import Settings
 from stickslip_core.systems import get_system
 
 
-@pytest.mark.parametrize("tab", [DP5, RK4], ids=lambda t: t.name)
+@pytest.mark.parametrize("tab", [DP5, DOP853, RK4], ids=lambda t: t.name)
 def test_tableau_invariants(tab):
     np.testing.assert_allclose(tab.A.sum(axis=1), tab.c, atol=1e-15)   # rows sum to the nodes
     assert tab.b.sum() == pytest.approx(1.0, abs=1e-15)                   # weights sum to one
-    assert tab.e.sum() == pytest.approx(0.0, abs=1e-15)                   # error weights: b - bhat
+    s = tab.b.size
+    for k in range(tab.e.size // (s + 1)):                               # each estimate: b - bhat
+        assert tab.e[k * (s + 1):(k + 1) * (s + 1)].sum() == pytest.approx(0.0, abs=1e-15)
     assert np.all(np.triu(tab.A) == 0)                                    # explicit
-    if tab.P.size:  # dense output reproduces the step at theta = 1
-        np.testing.assert_allclose(tab.P.sum(axis=1)[:tab.b.size], tab.b, atol=1e-14)
-        assert abs(tab.P.sum(axis=1)[-1]) < 1e-14
+    if tab.P.size:  # dense output reproduces the step at theta = 1 (DOP853's D rows are ~1e3)
+        tol = 1e-14 * max(1.0, np.abs(tab.P).max())
+        np.testing.assert_allclose(tab.P.sum(axis=1)[:s], tab.b, atol=tol)
+        np.testing.assert_allclose(tab.P.sum(axis=1)[s:], 0.0, atol=tol)
 
 
 def _fixed_step_error(tab, h, T=10.0, with_dense=False):
@@ -50,27 +53,30 @@ def _fixed_step_error(tab, h, T=10.0, with_dense=False):
     return err, sec_err
 
 
-@pytest.mark.parametrize("tab,order", [(RK4, 4), (DP5, 5)], ids=["rk4", "dp5"])
-def test_measured_order_of_convergence(tab, order):
-    hs = [0.2, 0.1, 0.05]
+@pytest.mark.parametrize("tab,order,hs", [(RK4, 4, [0.2, 0.1, 0.05]), (DP5, 5, [0.2, 0.1, 0.05]),
+                                          (DOP853, 8, [0.8, 0.4, 0.2])], ids=["rk4", "dp5", "dop853"])
+def test_measured_order_of_convergence(tab, order, hs):
     errs = [_fixed_step_error(tab, h)[0] for h in hs]
     rates = [math.log2(errs[i] / errs[i + 1]) for i in range(len(hs) - 1)]
     assert abs(rates[-1] - order) < 0.3, rates
 
 
-@pytest.mark.parametrize("tab,order", [(RK4, 4), (DP5, 5)], ids=["rk4", "dp5"])
-def test_dense_output_locates_sections_to_its_order(tab, order):
-    """Section error of the interpolant shrinks at least like h^4 (Hermite: local O(h^4))."""
-    e1 = _fixed_step_error(tab, 0.1)[1]
-    e2 = _fixed_step_error(tab, 0.05)[1]
-    assert math.log2(e1 / e2) > 3.7
+@pytest.mark.parametrize("tab,rate,h", [(RK4, 3.7, 0.1), (DP5, 3.7, 0.1), (DOP853, 6.5, 0.4)],
+                         ids=["rk4", "dp5", "dop853"])
+def test_dense_output_locates_sections_to_its_order(tab, rate, h):
+    """Section error of the interpolant shrinks at least like h^4 (Hermite: local O(h^4); DP5's
+    interpolant is of order 4), like h^7 for DOP853's (order 7, its three extra stages)."""
+    e1 = _fixed_step_error(tab, h)[1]
+    e2 = _fixed_step_error(tab, h / 2)[1]
+    assert math.log2(e1 / e2) > rate
 
 
-def test_poincare_crossings_of_the_harmonic_oscillator_are_exact_to_1e8():
+@pytest.mark.parametrize("method", ["dp5", "dop853"])
+def test_poincare_crossings_of_the_harmonic_oscillator_are_exact_to_1e8(method):
     """x = cos(omega t) + ..., section v = 0 downward crossings happen at x = 1, t = 2 pi k / omega
     (velocity v = -omega x0 sin(omega t) goes from + to - at the maxima of x)."""
     omega = 1.7
-    s = Settings(method="dp5", rtol=1e-12, atol=1e-12, transient=0.0, time=40.0, section="v=0:-",
+    s = Settings(method=method, rtol=1e-12, atol=1e-12, transient=0.0, time=40.0, section="v=0:-",
                  n_history=2, n_batches=2, h_max=1.0)
     run = run_orbit("harmonic", {"omega": omega}, (0.3, 0.8), s)
     amp = math.hypot(0.3, 0.8 / omega)
@@ -83,10 +89,11 @@ def test_poincare_crossings_of_the_harmonic_oscillator_are_exact_to_1e8():
     np.testing.assert_allclose(run.poincare[:, 2], 0.0, atol=1e-8)
 
 
-def test_double_crossing_within_one_step_is_found():
+@pytest.mark.parametrize("method", ["dp5", "dop853"])
+def test_double_crossing_within_one_step_is_found(method):
     """Section x = 0.9999 (both directions) of x = cos t is crossed twice within 0.03 time units
     around every maximum; steps are much longer, yet every crossing must be recorded."""
-    s = Settings(method="dp5", rtol=1e-6, atol=1e-8, transient=0.0, time=20 * np.pi, section="x=0.9999:both",
+    s = Settings(method=method, rtol=1e-6, atol=1e-8, transient=0.0, time=20 * np.pi, section="x=0.9999:both",
                  n_history=2, n_batches=2, h_max=2.0)
     run = run_orbit("harmonic", {}, (1.0, 0.0), s)
     assert 20 * np.pi / run.stats["n_steps"] > 5 * 2 * math.acos(0.9999)   # steps span both crossings
@@ -97,7 +104,7 @@ def test_double_crossing_within_one_step_is_found():
     np.testing.assert_allclose(run.poincare[:, 0], t_cross, atol=1e-3)
 
 
-@pytest.mark.parametrize("method,tols", [("dp5", (1e-6, 1e-10)), ("paper", (1e-2, 1e-3))])
+@pytest.mark.parametrize("method,tols", [("dp5", (1e-6, 1e-10)), ("dop853", (1e-6, 1e-10)), ("paper", (1e-2, 1e-3))])
 def test_adaptive_error_follows_the_tolerance(method, tols):
     """DP5: rtol; the paper's scheme: its increment bound delta (Eqs. 11-12), so error ~ delta^4."""
     errs = []

@@ -61,7 +61,7 @@ def test_hyperrossler_two_positive_exponents():
 FIG10 = dict(gamma=3, beta=1, v0=0.2, alpha0=0.1, alpha1=0.1, alpha2=0.1, beta1=0.1, beta2=0.1, xi1=1, xi2=1)
 
 
-@pytest.mark.parametrize("method", ["dp5", "auto"])
+@pytest.mark.parametrize("method", ["dp5", "dop853", "auto"])
 def test_sticking_sum_equals_divergence(method):
     """A sticking stick-slip case at eps=1e3: the tangent dynamics contract at ~600/s while a mass
     sticks, which is where a sparse re-orthonormalisation fails; the identity must hold to 1e-5."""
@@ -95,3 +95,10 @@ def test_kaplan_yorke_counts_a_zero_within_its_band():
     assert kaplan_yorke([-1e-5, -0.09, -2.0], zero_band=[5e-3, 5e-3, 5e-3]) == pytest.approx(1.0)
     # only the exponent of the flow direction is snapped to zero, not every small one
     assert kaplan_yorke([1e-3, -2e-4, -0.2, -12.0], zero_band=[0.01, 0.01, 0.3, 1.0]) == pytest.approx(2.005)
+
+
+def test_dop853_lorenz_spectrum_and_identity():
+    """DOP853 with three tangent vectors: Wolf et al.'s spectrum and the trace identity, as DP5."""
+    ex = lyapunov_spectrum("lorenz", LORENZ_WOLF, settings=Settings(method="dop853", transient=50, time=1000))
+    np.testing.assert_allclose(ex.values, [1.37, 0.0, -22.37], atol=0.02)
+    assert ex.values.sum() == pytest.approx(-21.0, rel=1e-6)

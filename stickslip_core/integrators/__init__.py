@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import layout
-from .tableaus import DP5, RK4, RODAS5P, ROS34PW2, Tableau
+from .tableaus import DOP853, DP5, RK4, RODAS5P, ROS34PW2, Tableau
 
 
 @dataclass(frozen=True)
@@ -29,6 +29,8 @@ class Method:
 METHODS = {
     "dp5": Method("dp5", DP5, layout.FAMILY_ERK, layout.CTRL_PI,
                   "Dormand-Prince 5(4), PI step control, 4th-order dense output (default)"),
+    "dop853": Method("dop853", DOP853, layout.FAMILY_ERK, layout.CTRL_PI,
+                     "Dormand-Prince 8(5,3) (Hairer's DOP853), PI step control, 7th-order dense output"),
     "rk4": Method("rk4", RK4, layout.FAMILY_ERK, layout.CTRL_FIXED,
                   "classical Runge-Kutta 4, fixed step h (settings.h)"),
     "paper": Method("paper", RK4, layout.FAMILY_ERK, layout.CTRL_PAPER,

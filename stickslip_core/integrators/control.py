@@ -39,6 +39,16 @@ def error_norm(err_vec, z_old, z_new, n_controlled, rtol, atol, n_state):
 
 
 @nb.njit(cache=True, _nrt=False)
+def combined_norm(err5, err3):
+    """DOP853's error from the norms of its two embedded estimates (Hairer et al. 1993, II.10;
+    dop853.f): err5^2 / sqrt(err5^2 + 0.01 err3^2), an estimate of order 8 in h."""
+    d = err5 * err5 + 0.01 * err3 * err3
+    if d == 0.0:
+        return 0.0
+    return err5 * err5 / math.sqrt(d)
+
+
+@nb.njit(cache=True, _nrt=False)
 def pi_factor(err, err_old, q, accepted):
     """Step factor h_new/h of the PI controller (Gustafsson 1991; Hairer & Wanner's DOPRI5).
 

@@ -22,9 +22,9 @@ import numpy as np
 
 from ..systems import kernels as sysk
 from . import layout as L
-from .control import error_norm, paper_factor, pi_factor
+from .control import combined_norm, error_norm, paper_factor, pi_factor
 from .dense import dense_component, dense_state
-from .erk import erk_step
+from .erk import dense_stages, erk_step
 from .rosenbrock import ros_step
 from .variational import extended_rhs, tangent_rhs
 
@@ -128,6 +128,15 @@ def _turning_point(g0, g1, d0, d1):
 
 
 @nb.njit(cache=True, _nrt=False)
+def section_may_cross(k, c, z0, z1, K, s):
+    """Whether the step may cross x[k] = c: a sign change of x[k] - c at its ends, or x[k]
+    turning back inside it (the cases in which ``_sections`` reads the interpolant)."""
+    g0 = z0[k] - c
+    g1 = z1[k] - c
+    return g0 * g1 <= 0.0 or K[0, k] * K[s, k] < 0.0
+
+
+@nb.njit(cache=True, _nrt=False)
 def _sections(k, c, direction, t, h, z0, z1, K, s, P, n, poinc, stats):
     g0 = z0[k] - c
     g1 = z1[k] - c
@@ -201,13 +210,13 @@ def advance(sid, p, A, b, c, e, P, q, cfg, icfg, z, t0, t1, accumulate, acc, poi
     m = icfg[L.N_TANGENT]
     s = b.size
     N = z.size
-    K = np.empty((s + 1, N))
+    K = np.empty((max(s + 1, P.shape[0]), N))   # P's rows beyond s + 1: extra dense stages
     z_new = np.empty(N)
     z_tmp = np.empty(N)
     err = np.empty(N)
     f = np.empty(N)              # scratch for one evaluation
     J = np.zeros((n, n))
-    W = np.empty((s + 1, N))     # Rosenbrock stage increments
+    W = np.empty((s + 1, N))     # Rosenbrock stage increments; W[0]: an ERK pair's second estimate
     LU = np.empty((n, n))
     piv = np.empty(n, dtype=np.int64)
     Hs = np.empty((n + max(m, 1), n, n))   # Rosenbrock second-derivative work
@@ -240,6 +249,8 @@ def _advance(sid, p, A, b, c, e, P, q, cfg, icfg, z, t0, t1, accumulate, acc, po
     escape = cfg[L.ESCAPE_NORM]
     s = b.size
     N = z.size
+    two_estimates = family == L.FAMILY_ERK and e.size > s + 1
+    n_dense = P.shape[0]
 
     z[N - 1] = 0.0
     start = start_status(z, n, escape)
@@ -275,7 +286,7 @@ def _advance(sid, p, A, b, c, e, P, q, cfg, icfg, z, t0, t1, accumulate, acc, po
             break
 
         if family == L.FAMILY_ERK:
-            erk_step(sid, p, z, h_try, A, b, e, n, m, need_div, K, z_new, z_tmp, err, J, counts, f)
+            erk_step(sid, p, z, h_try, A, b, e, n, m, need_div, K, z_new, z_tmp, err, W[0], J, counts, f)
         else:
             ros_step(sid, p, z, h_try, A, b, c, e, n, m, need_div, K, W, z_new, z_tmp, err, J, LU, piv, Hs, counts)
             stats[L.N_DECOMP] += 1
@@ -297,6 +308,8 @@ def _advance(sid, p, A, b, c, e, P, q, cfg, icfg, z, t0, t1, accumulate, acc, po
             fac = paper_factor(incr, rtol) if finite else 0.1
         else:
             en = error_norm(err, z, z_new, n_ctl, rtol, atol, n) if finite else math.inf
+            if two_estimates and finite:
+                en = combined_norm(en, error_norm(W[0], z, z_new, n_ctl, rtol, atol, n))
             finite = finite and math.isfinite(en)
             accepted = finite and en <= 1.0
             fac = pi_factor(en, err_old, q, accepted) if finite else 0.1
@@ -313,6 +326,8 @@ def _advance(sid, p, A, b, c, e, P, q, cfg, icfg, z, t0, t1, accumulate, acc, po
         last_nonfinite = False
 
         if sec_k >= 0 and accumulate:
+            if n_dense > s + 1 and section_may_cross(sec_k, sec_c, z, z_new, K, s):
+                dense_stages(sid, p, z, h_try, A, s, n_dense, n, m, need_div, K, z_tmp, f, LU, counts)
             _sections(sec_k, sec_c, sec_dir, t, h_try, z, z_new, K, s, P, n, poinc, stats)
         if accumulate:
             nc = sysk.slip_velocities(sid, z_new, p, w)

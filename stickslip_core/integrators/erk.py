@@ -30,7 +30,9 @@ def _combine(z, h, coef, row, K, n_terms, out):
 
 
 @nb.njit(cache=True, _nrt=False)
-def erk_step(sid, p, z, h, A, b, e, n, m, need_div, K, z_new, z_tmp, err, J, stats_rhs_jac, f):
+def erk_step(sid, p, z, h, A, b, e, n, m, need_div, K, z_new, z_tmp, err, err2, J, stats_rhs_jac, f):
+    """One step; err = h sum_j e_j K_j, and for a tableau with two estimates (e of size
+    2 (s + 1), DOP853) err2 the second one, h sum_j e_{s+1+j} K_j."""
     s = b.size
     N = z.size
     n_jac = 0
@@ -51,5 +53,26 @@ def erk_step(sid, p, z, h, A, b, e, n, m, need_div, K, z_new, z_tmp, err, J, sta
         if a != 0.0:
             for r in range(N):
                 err[r] += a * K[j, r]
+    if e.size > s + 1:
+        for r in range(N):
+            err2[r] = 0.0
+        for j in range(s + 1):
+            a = h * e[s + 1 + j]
+            if a != 0.0:
+                for r in range(N):
+                    err2[r] += a * K[j, r]
     stats_rhs_jac[0] += s
+    stats_rhs_jac[1] += n_jac
+
+
+@nb.njit(cache=True, _nrt=False)
+def dense_stages(sid, p, z, h, A, s, n_rows, n, m, need_div, K, z_tmp, f, J_scratch, stats_rhs_jac):
+    """The extra stages s + 1 .. n_rows - 1 of a dense output that needs them (DOP853's three),
+    from the step's stages K[0..s] (K[s] = F(z_new)): only the steps whose interpolant is used
+    pay for them. J_scratch receives their Jacobians, so that the driver's J stays J(z_new)."""
+    n_jac = 0
+    for i in range(s + 1, n_rows):
+        _combine(z, h, A, i, K, i, z_tmp)
+        n_jac += extended_rhs_row(sid, p, z_tmp, n, m, need_div, K, i, f, J_scratch)
+    stats_rhs_jac[0] += n_rows - s - 1
     stats_rhs_jac[1] += n_jac

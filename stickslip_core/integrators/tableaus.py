@@ -2,10 +2,13 @@
 and a row in ``integrators.METHODS``; the step kernels (one per family), the controller and the
 dense output are shared.
 
-Each explicit tableau gives ``A`` (s x s, strictly lower), ``b`` (s), ``c`` (s), ``e`` (s + 1: weights
-of the error estimate over the s stages and f(y_new); zeros for a method with no embedded
-pair) and ``P`` ((s + 1) x q: dense-output polynomial coefficients in theta, theta^2, ...,
-theta^q over the same stages; an empty array selects cubic Hermite interpolation). A
+Each explicit tableau gives ``A`` (s x s, strictly lower; more rows for the extra stages of a
+dense output), ``b`` (s), ``c`` (s, or one per row of A), ``e`` (s + 1: weights of the error
+estimate over the s stages and f(y_new); zeros for a method with no embedded pair; 2 (s + 1)
+for a method with two estimates, combined by ``control.combined_norm``) and ``P`` ((s + 1) x q,
+or one row per stage of A when the dense output has extra stages: dense-output polynomial
+coefficients in theta, theta^2, ..., theta^q; an empty array selects cubic Hermite
+interpolation). A
 ``RosenbrockTableau`` packs its coefficients into the same five arrays (see its docstring).
 """
 from dataclasses import dataclass
@@ -53,6 +56,49 @@ DP5 = Tableau(
     order=5, error_order=4,
     reference="Dormand & Prince 1980; dense output Shampine 1986",
 )
+
+def _dop853_dense(B, D, n_rows):
+    """P of DOP853's 7th-order dense output over its 16 stages. Hairer's interpolant is the nested
+    form y0 + F0 x + F1 x(1-x) + F2 x^2(1-x) + F3 x^2(1-x)^2 + ... + F6 x^4(1-x)^3 with
+    F0 = dy = h B.K, F1 = h f0 - dy, F2 = 2 dy - h (f0 + f1), F3..F6 = h D.K (dop853.f, CONTD8);
+    every F is linear in the stages, so collecting the powers of x gives P row by row."""
+    from numpy.polynomial import polynomial as npoly
+    c = np.zeros((7, n_rows))
+    c[0, :B.size] = B
+    c[1, :B.size] = -B
+    c[1, 0] += 1.0
+    c[2, :B.size] = 2.0 * B
+    c[2, 0] -= 1.0
+    c[2, B.size] -= 1.0            # f1 = f(y_new), the stage of row 12
+    c[3:] = D
+    weights = []
+    for i in range(7):             # x^ceil((i+1)/2) (1-x)^floor((i+1)/2)
+        w = npoly.polymul(npoly.polypow([0.0, 1.0], (i + 2) // 2), npoly.polypow([1.0, -1.0], (i + 1) // 2))
+        weights.append(np.pad(w, (0, 8 - w.size)))
+    W = np.array(weights)          # (7, 8): coefficients of x^0..x^7
+    P = c.T @ W                    # (n_rows, 8)
+    assert np.allclose(P[:, 0], 0.0)
+    return np.ascontiguousarray(P[:, 1:])
+
+
+def _dop853():
+    from . import dop853_coefficients as d
+    return Tableau(
+        name="dop853",
+        A=np.ascontiguousarray(d.A), b=np.ascontiguousarray(d.B), c=np.ascontiguousarray(d.C),
+        e=np.concatenate([d.E5, d.E3]),
+        P=_dop853_dense(d.B, d.D, d.N_STAGES_EXTENDED),
+        order=8, error_order=7,
+        reference="Dormand & Prince 1980 / Hairer et al. 1993, II.10 (DOP853): 8(5,3), dense output of order 7",
+    )
+
+
+# Hairer's DOP853: 12 stages, FSAL, order 8. Two embedded estimates (e = E5 then E3, each over the
+# stages and f(y_new)), combined as err5^2 / sqrt(err5^2 + 0.01 err3^2) (``control``), which
+# behaves like the error of an order-7 estimate, hence error_order 7 (DOP853's exponent 1/8).
+# The dense output needs three more stages (A rows 13..15), evaluated only on the steps whose
+# interpolant is used (``erk.dense_stages``).
+DOP853 = _dop853()
 
 # The classical fourth-order Runge-Kutta method (Kutta 1901); no embedded estimate.
 RK4 = Tableau(
