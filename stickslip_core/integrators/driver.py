@@ -214,7 +214,6 @@ def advance(sid, p, A, b, c, e, P, q, cfg, icfg, z, t0, t1, accumulate, acc, poi
     z_new = np.empty(N)
     z_tmp = np.empty(N)
     err = np.empty(N)
-    f = np.empty(N)              # scratch for one evaluation
     J = np.zeros((n, n))
     W = np.empty((s + 1, N))     # Rosenbrock stage increments; W[0]: an ERK pair's second estimate
     LU = np.empty((n, n))
@@ -223,12 +222,12 @@ def advance(sid, p, A, b, c, e, P, q, cfg, icfg, z, t0, t1, accumulate, acc, poi
     w = np.empty(2)
     counts = np.zeros(2, dtype=np.int64)  # rhs, jac evaluations in this call
     return _advance(sid, p, A, b, c, e, P, q, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats, cstate,
-                    K, z_new, z_tmp, err, f, J, W, LU, piv, Hs, w, counts)
+                    K, z_new, z_tmp, err, J, W, LU, piv, Hs, w, counts)
 
 
 @nb.njit(cache=True, _nrt=False)
 def _advance(sid, p, A, b, c, e, P, q, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats, cstate,
-             K, z_new, z_tmp, err, f, J, W, LU, piv, Hs, w, counts):
+             K, z_new, z_tmp, err, J, W, LU, piv, Hs, w, counts):
     """The loop of ``advance`` on the work arrays it allocated. Compiled without numba's
     reference counting (``_nrt=False``), as is everything it calls: it allocates nothing, and
     the atomic increments and decrements of the arrays' reference counts at every call and view
@@ -286,7 +285,7 @@ def _advance(sid, p, A, b, c, e, P, q, cfg, icfg, z, t0, t1, accumulate, acc, po
             break
 
         if family == L.FAMILY_ERK:
-            erk_step(sid, p, z, h_try, A, b, e, n, m, need_div, K, z_new, z_tmp, err, W[0], J, counts, f)
+            erk_step(sid, p, z, h_try, A, b, e, n, m, need_div, K, z_new, z_tmp, err, W[0], J, counts)
         else:
             ros_step(sid, p, z, h_try, A, b, c, e, n, m, need_div, K, W, z_new, z_tmp, err, J, LU, piv, Hs, counts)
             stats[L.N_DECOMP] += 1
@@ -327,7 +326,7 @@ def _advance(sid, p, A, b, c, e, P, q, cfg, icfg, z, t0, t1, accumulate, acc, po
 
         if sec_k >= 0 and accumulate:
             if n_dense > s + 1 and section_may_cross(sec_k, sec_c, z, z_new, K, s):
-                dense_stages(sid, p, z, h_try, A, s, n_dense, n, m, need_div, K, z_tmp, f, LU, counts)
+                dense_stages(sid, p, z, h_try, A, s, n_dense, n, m, need_div, K, z_tmp, LU, counts)
             _sections(sec_k, sec_c, sec_dir, t, h_try, z, z_new, K, s, P, n, poinc, stats)
         if accumulate:
             nc = sysk.slip_velocities(sid, z_new, p, w)
@@ -349,9 +348,7 @@ def _advance(sid, p, A, b, c, e, P, q, cfg, icfg, z, t0, t1, accumulate, acc, po
             if not orthonormalise(z, n, m, acc, accumulate):
                 status = L.NONFINITE
                 break
-            tangent_rhs(J, z, n, m, f)      # J is the Jacobian at z (last evaluation)
-            for r in range(n, n + n * m):
-                K[0, r] = f[r]
+            tangent_rhs(J, z, n, m, K[0])      # J is the Jacobian at z (last evaluation)
         if ctrl != L.CTRL_FIXED:
             h = h_try * fac if not final else max(h, h_try * fac)
     if accumulate:

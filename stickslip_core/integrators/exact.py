@@ -108,7 +108,7 @@ def _mode_step(p, mode, z, h, A, b, e, n, m, K, z_new, z_tmp, err, J):
     s = b.size
     N = z.size
     for i in range(1, s):
-        _combine(z, h, A, i, K, i, z_tmp)
+        _combine(z, h, A, i, K, i, z_tmp, z.size)
         _mode_rhs(p, mode, z_tmp, n, m, K[i], J)
     for r in range(N):
         z_new[r] = z[r]

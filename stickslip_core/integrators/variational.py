@@ -6,10 +6,12 @@ along the same trajectory, quadratured by the same stages so that the sum of all
 and ``divergence_mean`` agree to integration accuracy (Liouville's formula).
 
 Hot-path convention: the system kernels read and write only the first n entries of the arrays
-they get, so they are handed the whole extended vectors, never slices: in numba every slice
-or row view is a new array whose reference count is raised and dropped with atomic operations,
-and in the step loop those cost more than the arithmetic (28% of a DP5 step on the stick-slip
-model before this convention, measured with perf).
+they get, so they can be handed the whole extended vectors. Every function of the step loop is
+compiled without reference counting (``_nrt=False``), so a row view such as K[i] is only a
+pointer and a shape: the stages are evaluated straight into the rows of K. (With reference
+counting every view was an atomic increment and decrement, 28% of a DP5 step on the stick-slip
+model, measured with perf; evaluating into a scratch vector and copying it into K, the
+workaround of that time, cost 8-18% of a step once the counting was gone.)
 """
 import numba as nb
 
@@ -48,13 +50,3 @@ def extended_rhs(sid, p, z, n, m, need_div, out, J):
         tr += J[i, i]
     out[last] = tr
     return 1
-
-
-@nb.njit(cache=True, _nrt=False)
-def extended_rhs_row(sid, p, z, n, m, need_div, K, row, f, J):
-    """K[row] = F(z) through the scratch vector f (no row view, see the module docstring).
-    Returns 1 if the Jacobian was evaluated."""
-    used = extended_rhs(sid, p, z, n, m, need_div, f, J)
-    for r in range(f.size):
-        K[row, r] = f[r]
-    return used
