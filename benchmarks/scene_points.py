@@ -2,7 +2,7 @@
 
 The issue's floor: no point of the default scenes (those of ``config/config.yaml``: Figs. 28,
 12(a), 12(b) and the xi2 x gamma chaos map, at eps = 1e3) takes more than 1 s of CPU for 2000
-time units with lambda1. For an evenly spaced sample of each scene's grid (``--per-axis``
+time units with lambda1. For an evenly spaced sample of each scene file's grid (``--per-axis``
 points per swept axis) it runs ``compute_point`` with the scene's parameters and initial
 condition, the default settings (rtol 1e-8, atol 1e-10, h_max 0.1, tangent vector in the
 error control) and exponents = 1, transient 500, time 2000 (no early stop), by ``auto`` and,
