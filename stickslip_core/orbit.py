@@ -8,13 +8,13 @@ exponents, stopping once lambda1's standard error reaches a target or once the o
 found periodic, and a wall-clock limit per point.
 """
 import time as _time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from .errors import InputError
 from .integrators import METHODS, layout as L, tableau_arrays
-from .integrators.driver import advance
+from .integrators.driver import advance, advance_switching
 from .sections import Section
 from .settings import Settings
 from .systems import get_system
@@ -84,6 +84,8 @@ def resolve_method(system, params, settings):
         stiff = ((rate > 5e4 or (rate > 2000.0 and params.get("gamma", 0.0) >= 0.2))
                  and settings.exponents <= system.dim - system.n_contacts)
         return "rodas5p" if (stiff and "rodas5p" in METHODS) else "dp5"
+    if name == "switch":
+        return name
     if name not in METHODS:
         raise InputError("settings.method", f"method {name!r} is not available", ", ".join(METHODS) + ", auto")
     return name
@@ -146,6 +148,15 @@ class Stepper:
             from .integrators.exact import advance_exact
             self._kernel = advance_exact
             self._args = ()
+        elif method == "switch":
+            explicit, stiff = METHODS["dp5"], METHODS["rodas5p"]
+            icfg[L.FAMILY] = (L.FAMILY_ROSENBROCK if resolve_method(sysm, params, replace(settings, method="auto"))
+                              == "rodas5p" else L.FAMILY_ERK)
+            icfg[L.CONTROLLER] = L.CTRL_PI
+            icfg[L.SWITCHING] = 1
+            self._kernel = advance_switching
+            self._args = (sysm.sid,)
+            self._tableau = (*tableau_arrays(explicit), explicit.q, *tableau_arrays(stiff), stiff.q)
         else:
             meth = METHODS[method]
             icfg[L.FAMILY] = meth.family

@@ -7,7 +7,7 @@ from dataclasses import asdict, dataclass, fields, replace
 
 from .errors import InputError
 
-METHOD_NAMES = ("auto", "dp5", "dop853", "rk4", "paper", "ros34pw2", "rodas5p", "exact")
+METHOD_NAMES = ("auto", "dp5", "dop853", "rk4", "paper", "ros34pw2", "rodas5p", "switch", "exact")
 # Upper limits of the integer settings: max_steps is an int64 in the kernels; max_poincare rows of
 # (1 + n) float64 are allocated per point (1e8: 4 GB); each of n_history segments is a Python-level
 # call; max_period bounds the period search.
@@ -17,7 +17,8 @@ INT_LIMITS = {"exponents": 64, "max_steps": 2 ** 63 - 1, "max_poincare": 10 ** 8
 
 @dataclass(frozen=True)
 class Settings:
-    method: str = "auto"          # auto: the stiff solver where the smoothed law is stiff, else dp5
+    method: str = "auto"          # auto: the stiff solver where the smoothed law is stiff, else dp5;
+    #                               switch: dp5 or rodas5p per step (driver._stiffness_switch)
     rtol: float = 1e-8
     atol: float = 1e-10
     h: float = 1e-4               # fixed step of rk4 (and first step of the adaptive methods if > 0 there)

@@ -730,3 +730,53 @@ def test_rodas5p_long_sticking_runs_agree_with_dp5(case):
     assert dp5.stats["n_steps"] > 10 * ros.stats["n_steps"]
     full = exponents_from_run(_run(cases[case], "rodas5p", 1e-8, 200.0, m=4))
     assert abs(full.values.sum() - full.divergence_mean) < 1e-5 * abs(full.divergence_mean), full.values
+
+
+# --- the per-step switch between DP5 and Rodas5P (method "switch") ----------------------------
+
+def test_switch_without_stiffness_is_dp5_bit_for_bit():
+    """Where no step calls for the stiff solver (Lorenz, Fig. 9) the switch only measures: the run
+    is DP5's to the last bit and makes no decomposition."""
+    for system, params in (("lorenz", None), ("stickslip", None)):
+        runs = [run_orbit(system, params, None, Settings(method=meth, transient=10.0, time=50.0, exponents=1))
+                for meth in ("dp5", "switch")]
+        assert runs[1].stats["n_decompositions"] == 0
+        np.testing.assert_array_equal(runs[1].x_final, runs[0].x_final)
+        np.testing.assert_array_equal(runs[1].seg_logs, runs[0].seg_logs)
+
+
+def test_switch_on_a_sticking_cycle_uses_both_and_agrees_with_each():
+    """The Fig. 12(b) cycle (xi2 = 1.2): the masses alternate slip and creep, so the switch runs
+    both methods; lambda1 (about 0, periodic) and the section points agree with Rodas5P's and
+    DP5's to their tolerance, the trace identity holds, and it costs fewer Rodas5P steps."""
+    params = dict(gamma=2.03, beta=21, v0=0.2, alpha0=0.0045, alpha1=0.01, alpha2=0.19, beta1=0.12, beta2=0.2,
+                  xi1=0.1, xi2=1.2)
+    x0 = (-0.1, 0.0, 0.2, 0.0)
+    s = dict(transient=200.0, time=200.0, n_history=20, n_batches=10)
+    sw = run_orbit("stickslip", params, x0, Settings(method="switch", exponents=2, **s))
+    ros = run_orbit("stickslip", params, x0, Settings(method="rodas5p", exponents=2, **s))
+    dp5 = run_orbit("stickslip", params, x0, Settings(method="dp5", exponents=2, rtol=1e-10, atol=1e-12, **s))
+    n_ros = sw.stats["n_decompositions"]
+    assert 0.1 * sw.stats["n_steps"] < n_ros < 0.9 * sw.stats["n_steps"]
+    assert n_ros < ros.stats["n_decompositions"]
+    ex = [exponents_from_run(r) for r in (sw, ros, dp5)]
+    assert abs(ex[0].values[0] - ex[2].values[0]) < 1e-5 and abs(ex[1].values[0] - ex[2].values[0]) < 1e-5
+    assert abs(ex[0].values[0]) < 2e-3
+    k = min(len(sw.poincare), len(dp5.poincare))
+    assert k > 20 and np.max(np.abs(sw.poincare[:k, 1:] - dp5.poincare[:k, 1:])) < 1e-5
+    full = run_orbit("stickslip", params, x0, Settings(method="switch", exponents=4, transient=0.0, time=20.0,
+                                                       n_history=2, n_batches=2))
+    e4 = exponents_from_run(full)
+    assert abs(e4.values.sum() - e4.divergence_mean) < 1e-5 * abs(e4.divergence_mean)
+
+
+def test_switch_keeps_the_symmetric_saddle_cycle():
+    """Fig. 3's symmetric cycle is a saddle on y1 = y2 (lambda1 = 0.128, SPEC pitfalls): the
+    switch must keep both the subspace and the transverse instability."""
+    T = 300.0
+    s = Settings(method="switch", rtol=1e-8, atol=1e-10, transient=0.0, time=T, exponents=1, n_history=10,
+                 n_batches=2)
+    run = run_orbit("stickslip", FIG3[0], FIG3[1], s)
+    assert run.stats["n_decompositions"] > 0
+    assert run.x_final[0] == run.x_final[2] and run.x_final[1] == run.x_final[3]
+    assert exponents_from_run(run).values[0] > 0.05

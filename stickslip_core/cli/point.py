@@ -17,7 +17,7 @@ def add_parser(sub):
     p.add_argument("--transient", type=float, help="time discarded first (default 500)")
     p.add_argument("--time", type=float, help="averaging and recording time after the transient (default 2000)")
     p.add_argument("--exponents", type=int, help="number of Lyapunov exponents (0 = the state alone)")
-    p.add_argument("--method", help="auto (default), dp5, dop853, rk4, paper, ros34pw2, rodas5p, exact")
+    p.add_argument("--method", help="auto (default), dp5, dop853, rk4, paper, ros34pw2, rodas5p, switch, exact")
     p.add_argument("--rtol", type=float)
     p.add_argument("--atol", type=float)
     p.add_argument("--h", type=float, help="fixed step of rk4")

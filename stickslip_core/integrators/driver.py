@@ -157,6 +157,49 @@ def _sections(k, c, direction, t, h, z0, z1, K, s, P, n, poinc, stats):
         _record(theta, t, h, z0, z1, K, s, P, n, poinc, stats)
 
 
+# Per-step stiffness switch (as LSODA switches between Adams and BDF, Petzold 1983; the explicit
+# side's test is Hairer's in DOPRI5, Hairer & Wanner 1996, IV.2): after SWITCH_AFTER consecutive
+# accepted steps that call for it, an explicit run moves to the Rosenbrock method where h |lambda|
+# exceeds TO_STIFF (DP5's real stability interval ends at 3.3), and a Rosenbrock run moves back where
+# h rho(J) stays below TO_EXPLICIT, a step the explicit method takes stably at a third of the cost.
+TO_STIFF = 3.0
+TO_EXPLICIT = 1.5
+SWITCH_AFTER = 3
+
+
+@nb.njit(cache=True, _nrt=False)
+def _stiffness_switch(family, h, z_new, z_tmp, K, s, J, n, cstate):
+    """The family of the next step. Explicit: h |lambda| ~ h |F(z_new) - F(y_s)| / |z_new - y_s|
+    from the last two stages, both at t + h (y_s = z_tmp, the last stage's argument: DP5's
+    c_6 = c_7 = 1). Rosenbrock: h times the infinity norm of J (an upper bound of its spectral
+    radius; J is the Jacobian at z_new or z). Counts consecutive calls in cstate."""
+    if family == L.FAMILY_ERK:
+        num = 0.0
+        den = 0.0
+        for r in range(n):
+            d = K[s, r] - K[s - 1, r]
+            num += d * d
+            d = z_new[r] - z_tmp[r]
+            den += d * d
+        want = den > 0.0 and h * math.sqrt(num / den) > TO_STIFF
+    else:
+        rho = 0.0
+        for i in range(n):
+            row = 0.0
+            for j in range(n):
+                row += abs(J[i, j])
+            rho = max(rho, row)
+        want = h * rho < TO_EXPLICIT
+    if not want:
+        cstate[L.C_SWITCH_COUNT] = 0.0
+        return family
+    cstate[L.C_SWITCH_COUNT] += 1.0
+    if cstate[L.C_SWITCH_COUNT] < SWITCH_AFTER:
+        return family
+    cstate[L.C_SWITCH_COUNT] = 0.0
+    return L.FAMILY_ROSENBROCK if family == L.FAMILY_ERK else L.FAMILY_ERK
+
+
 @nb.njit(cache=True, _nrt=False)
 def start_status(z, n, escape):
     """Status of a start state: ESCAPED beyond the escape bound, NONFINITE if not finite, else
@@ -197,10 +240,21 @@ def orthonormalise(z, n, m, acc, accumulate):
 
 @nb.njit(cache=True)
 def advance(sid, p, A, b, c, e, P, q, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats, cstate):
+    """Integrate the extended system z from t0 to t1 with one method; see ``advance_switching``
+    for the arguments (this is it with the same tableau in both places)."""
+    return advance_switching(sid, p, A, b, c, e, P, q, A, b, c, e, P, q, cfg, icfg, z, t0, t1, accumulate,
+                             acc, poinc, stats, cstate)
+
+
+@nb.njit(cache=True)
+def advance_switching(sid, p, A, b, c, e, P, q, A2, b2, c2, e2, P2, q2, cfg, icfg, z, t0, t1, accumulate, acc,
+                      poinc, stats, cstate):
     """Integrate the extended system z from t0 to t1. Returns (status, t reached).
 
     sid: system id; p: parameter vector; (A, b, c, e, P): tableau, q: error order + 1 (the
-    Rosenbrock family takes its coefficients in the same arrays, see ``rosenbrock``); cfg,
+    Rosenbrock family takes its coefficients in the same arrays, see ``rosenbrock``); with
+    icfg[SWITCHING] set, (A, ..., q) is the explicit method and (A2, ..., q2) the Rosenbrock
+    one, and each step picks one of them (``_stiffness_switch``); cfg,
     icfg: settings (``layout``); z: extended state (x, v_1..v_m, tau), updated in place;
     accumulate: whether this segment counts (sections, logs, stick times, divergence);
     acc, poinc, stats, cstate: accumulators, Poincare buffer (rows t, x), counters and
@@ -208,9 +262,9 @@ def advance(sid, p, A, b, c, e, P, q, cfg, icfg, z, t0, t1, accumulate, acc, poi
     """
     n = poinc.shape[1] - 1
     m = icfg[L.N_TANGENT]
-    s = b.size
+    s = max(b.size, b2.size)
     N = z.size
-    K = np.empty((max(s + 1, P.shape[0]), N))   # P's rows beyond s + 1: extra dense stages
+    K = np.empty((max(s + 1, P.shape[0], P2.shape[0]), N))   # P's rows beyond s + 1: extra dense stages
     z_new = np.empty(N)
     z_tmp = np.empty(N)
     err = np.empty(N)
@@ -221,13 +275,13 @@ def advance(sid, p, A, b, c, e, P, q, cfg, icfg, z, t0, t1, accumulate, acc, poi
     Hs = np.empty((n + max(m, 1), n, n))   # Rosenbrock second-derivative work
     w = np.empty(2)
     counts = np.zeros(2, dtype=np.int64)  # rhs, jac evaluations in this call
-    return _advance(sid, p, A, b, c, e, P, q, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats, cstate,
-                    K, z_new, z_tmp, err, J, W, LU, piv, Hs, w, counts)
+    return _advance(sid, p, A, b, c, e, P, q, A2, b2, c2, e2, P2, q2, cfg, icfg, z, t0, t1, accumulate, acc,
+                    poinc, stats, cstate, K, z_new, z_tmp, err, J, W, LU, piv, Hs, w, counts)
 
 
 @nb.njit(cache=True, _nrt=False)
-def _advance(sid, p, A, b, c, e, P, q, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats, cstate,
-             K, z_new, z_tmp, err, J, W, LU, piv, Hs, w, counts):
+def _advance(sid, p, A, b, c, e, P, q, A2, b2, c2, e2, P2, q2, cfg, icfg, z, t0, t1, accumulate, acc, poinc,
+             stats, cstate, K, z_new, z_tmp, err, J, W, LU, piv, Hs, w, counts):
     """The loop of ``advance`` on the work arrays it allocated. Compiled without numba's
     reference counting (``_nrt=False``), as is everything it calls: it allocates nothing, and
     the atomic increments and decrements of the arrays' reference counts at every call and view
@@ -246,6 +300,9 @@ def _advance(sid, p, A, b, c, e, P, q, cfg, icfg, z, t0, t1, accumulate, acc, po
     hmax = cfg[L.H_MAX]
     stick_thr = cfg[L.STICK_THRESHOLD]
     escape = cfg[L.ESCAPE_NORM]
+    switching = icfg[L.SWITCHING] != 0
+    if switching and cstate[L.C_FAMILY] > 0.0:
+        family = int(cstate[L.C_FAMILY]) - 1
     s = b.size
     N = z.size
     two_estimates = family == L.FAMILY_ERK and e.size > s + 1
@@ -285,8 +342,21 @@ def _advance(sid, p, A, b, c, e, P, q, cfg, icfg, z, t0, t1, accumulate, acc, po
             break
 
         if family == L.FAMILY_ERK:
+            s = b.size
+            Ps = P
+            qs = q
             erk_step(sid, p, z, h_try, A, b, e, n, m, need_div, K, z_new, z_tmp, err, W[0], J, counts)
+        elif switching:
+            s = b2.size
+            Ps = P2
+            qs = q2
+            ros_step(sid, p, z, h_try, A2, b2, c2, e2, n, m, need_div, K, W, z_new, z_tmp, err, J, LU, piv, Hs,
+                     counts)
+            stats[L.N_DECOMP] += 1
         else:
+            s = b.size
+            Ps = P
+            qs = q
             ros_step(sid, p, z, h_try, A, b, c, e, n, m, need_div, K, W, z_new, z_tmp, err, J, LU, piv, Hs, counts)
             stats[L.N_DECOMP] += 1
         stats[L.N_STEPS] += 1
@@ -311,7 +381,7 @@ def _advance(sid, p, A, b, c, e, P, q, cfg, icfg, z, t0, t1, accumulate, acc, po
                 en = combined_norm(en, error_norm(W[0], z, z_new, n_ctl, rtol, atol, n))
             finite = finite and math.isfinite(en)
             accepted = finite and en <= 1.0
-            fac = pi_factor(en, err_old, q, accepted) if finite else 0.1
+            fac = pi_factor(en, err_old, qs, accepted) if finite else 0.1
             if accepted:
                 err_old = max(en, 1e-4)
         if not accepted:
@@ -327,7 +397,7 @@ def _advance(sid, p, A, b, c, e, P, q, cfg, icfg, z, t0, t1, accumulate, acc, po
         if sec_k >= 0 and accumulate:
             if n_dense > s + 1 and section_may_cross(sec_k, sec_c, z, z_new, K, s):
                 dense_stages(sid, p, z, h_try, A, s, n_dense, n, m, need_div, K, z_tmp, LU, counts)
-            _sections(sec_k, sec_c, sec_dir, t, h_try, z, z_new, K, s, P, n, poinc, stats)
+            _sections(sec_k, sec_c, sec_dir, t, h_try, z, z_new, K, s, Ps, n, poinc, stats)
         if accumulate:
             nc = sysk.slip_velocities(sid, z_new, p, w)
             for i in range(nc):
@@ -335,6 +405,8 @@ def _advance(sid, p, A, b, c, e, P, q, cfg, icfg, z, t0, t1, accumulate, acc, po
                     acc[L.ACC_STICK0 + i] += h_try
             acc[L.ACC_TIME] += h_try
         t = t1 if final else t + h_try
+        if switching:
+            family = _stiffness_switch(family, h_try, z_new, z_tmp, K, s, J, n, cstate)
         for r in range(N):
             z[r] = z_new[r]
             K[0, r] = K[s, r]
@@ -355,6 +427,8 @@ def _advance(sid, p, A, b, c, e, P, q, cfg, icfg, z, t0, t1, accumulate, acc, po
         acc[L.ACC_TRACE] += z[N - 1]
     cstate[L.C_H] = h
     cstate[L.C_ERR_OLD] = err_old
+    if switching:
+        cstate[L.C_FAMILY] = family + 1
     stats[L.N_RHS] += counts[0]
     stats[L.N_JAC] += counts[1]
     return status, t

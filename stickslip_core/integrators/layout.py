@@ -8,7 +8,7 @@ the kernels. Python fills and reads them by these names only, so the two sides c
 
 # Integer settings, icfg[...]
 (N_TANGENT, MAX_STEPS, SECTION_INDEX, SECTION_DIRECTION, TANGENT_IN_ERROR, CONTROLLER, FAMILY,
- NEED_DIVERGENCE, N_ICFG) = range(9)
+ NEED_DIVERGENCE, SWITCHING, N_ICFG) = range(10)
 
 # Controllers
 CTRL_PI, CTRL_FIXED, CTRL_PAPER = 0, 1, 2
@@ -20,8 +20,9 @@ DIR_DOWN, DIR_UP, DIR_BOTH = -1, 1, 0
 # Counters, stats[...] (int64, accumulated over successive calls)
 (N_STEPS, N_REJECTED, N_RHS, N_JAC, N_CROSSINGS, N_STORED, N_DECOMP, N_STATS) = range(8)
 
-# Controller state carried between calls, cstate[...]
-(C_H, C_ERR_OLD, N_CSTATE) = range(3)
+# Controller state carried between calls, cstate[...]; C_FAMILY: 1 + the family of the last
+# step of a switching run (0: not started), C_SWITCH_COUNT: consecutive steps calling for the other
+(C_H, C_ERR_OLD, C_FAMILY, C_SWITCH_COUNT, N_CSTATE) = range(5)
 
 # Accumulators over the averaging time, acc[...] (only while accumulating)
 (ACC_TIME, ACC_TRACE, ACC_STICK0, ACC_STICK1, ACC_LOG0) = range(5)

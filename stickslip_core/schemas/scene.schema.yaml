@@ -125,9 +125,10 @@ properties:
       method:
         description: >-
           auto (the stiff solver where the smoothed law is stiff, else dp5), dp5, dop853, rk4 (fixed
-          step h), paper (RK4 with the paper's step rule), ros34pw2, rodas5p, exact
+          step h), paper (RK4 with the paper's step rule), ros34pw2, rodas5p, switch (dp5 or rodas5p,
+          chosen per step by a stiffness test), exact
           (event-driven model only).
-        enum: [auto, dp5, dop853, rk4, paper, ros34pw2, rodas5p, exact]
+        enum: [auto, dp5, dop853, rk4, paper, ros34pw2, rodas5p, switch, exact]
         default: auto
       rtol: {description: Relative tolerance (0 < rtol < 1)., type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 1.0e-8}
       atol: {description: Absolute tolerance., type: number, exclusiveMinimum: 0, default: 1.0e-10}
