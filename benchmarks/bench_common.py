@@ -80,7 +80,8 @@ class OurMethod:
 
 
 def our_methods():
-    """Every registered method, plus ``exact`` when the Filippov model is registered."""
+    """Every registered method, the per-step switch, and ``exact`` when the Filippov model is
+    registered."""
     out = []
     for name, meth in METHODS.items():
         if meth.controller == L.CTRL_FIXED:
@@ -90,6 +91,7 @@ def our_methods():
         else:
             kind = "rtol"
         out.append(OurMethod(name, kind, int(meth.tableau.order)))
+    out.append(OurMethod("switch", "rtol", 5))      # DP5 / Rodas5P per step (the default on friction models)
     if "stickslip_exact" in REGISTRY:
         out.append(OurMethod("exact", "rtol", 5, exact=True))
     return out

@@ -149,8 +149,8 @@ def time_rows(quick, repeats):
     for name, (system, params, _, _) in CASES.items():
         sysm = get_system(system)
         auto = resolve_method(sysm, sysm.params(params), d)
-        methods = [(system, k) for k, meth in METHODS.items() if meth.controller == L.CTRL_PI
-                   and (k == auto or not quick)]
+        names = [k for k, meth in METHODS.items() if meth.controller == L.CTRL_PI] + ["switch"]
+        methods = [(system, k) for k in names if k == auto or not quick]
         if system == "stickslip" and "stickslip_exact" in REGISTRY:
             methods.append(("stickslip_exact", "exact"))
         for sys_name, method in methods:

@@ -8,7 +8,7 @@ exponents, stopping once lambda1's standard error reaches a target or once the o
 found periodic, and a wall-clock limit per point.
 """
 import time as _time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -59,36 +59,36 @@ def resolve_method(system, params, settings):
         raise InputError("settings.method", f"'exact' needs system stickslip_exact, not {system.name!r}",
                          ", ".join(m for m in METHODS) + ", auto")
     if name == "auto":
-        # Rodas5P (order 5, exact extended Jacobian) where a mass sticks at a high contraction
-        # rate AND the law's velocity weakening gamma makes the masses stick much of the time.
-        # Measured (benchmarks/stiff.py, benchmarks/out/stiff*.csv; CPU time at equal lambda1
-        # and Poincare error): on Figs. 3, 7, 17, 18 and the Fig. 12 line (gamma 2..3, rates
-        # 5e3..4.5e4, sticking 75-95% of the time) it beat DP5 at every tolerance: 1.4-11x at
-        # the errors of DP5 at rtol 1e-8, 3-18x at 1e-6, 8-100x at 1e-4 (up to 19x / 42x / 79x
-        # for Poincare points at xi2 = 0.3), and beat ROS34PW2 almost everywhere; on the Fig. 28
-        # line (xi2 = 0.7, rate 1.9e4) it tied or won at gamma = 0.25 (1.0-4.5x; the masses
-        # stick 20%/70%) but lost at gamma = 0.15 (0.2-0.7x at equal Poincare error; 10%/37%),
-        # where DP5's stability-bound steps are few and the chaotic slip phases set the cost.
-        # Only for up to dim - n_contacts exponents: the lower tangent vectors lie in the stiff
-        # directions (one per contact), and re-normalised every step they restart the fast
-        # transient exp(-rate t) at unit size, which any method must resolve to get log r_kk
-        # (an L-stable step would return |R(-h rate)| instead); Rodas5P then takes DP5-like
-        # steps at ~4x the cost per step (Fig. 7, 20 time units, 4 exponents, rtol 1e-8:
-        # 5.7 s against DP5's 2.2 s, with 1e-2..1e-1 of DP5's errors in lambda3, lambda4).
-        # Non-stiff points (Fig. 9's default, rate 637; Lorenz) run DP5, whose steps there
-        # are set by accuracy, not stability.
-        # Above a contraction rate of 5e4 (eps >~ 1e4 for these families) DP5's steps grow like
-        # eps whatever gamma: Fig. 28 at gamma = 0.15, eps = 1e5 took 9.3e6 DP5 steps for 20 time
-        # units against 6.4e3 Rodas5P steps (84 s against 0.26 s; tests/test_hard_cases.py).
-        rate = stiffness_ratio(system, params)
-        stiff = ((rate > 5e4 or (rate > 2000.0 and params.get("gamma", 0.0) >= 0.2))
-                 and settings.exponents <= system.dim - system.n_contacts)
-        return "rodas5p" if (stiff and "rodas5p" in METHODS) else "dp5"
+        # The per-step switch between DP5 and Rodas5P (``driver._stiffness_switch``) on the
+        # friction models, for up to dim - n_contacts exponents; DP5 otherwise. Measured side by
+        # side (benchmarks/scene_points.py --methods auto,switch, docs/stiff.md): over the default
+        # scenes' points the switch cost 0.43-0.88 s per point (median; max 1.37 s) against the
+        # better of DP5 and Rodas5P alone 0.53-1.43 s (max 1.97 s); where nothing is stiff it is
+        # DP5 to the last bit (tests/test_rosenbrock.py). With more exponents the lower tangent
+        # vectors lie in the stiff directions (one per contact): re-normalised every step they
+        # restart the fast transient exp(-rate t) at unit size, which any method must resolve
+        # to get log r_kk, and Rodas5P then takes DP5-like steps at ~3x the cost (``starts_stiff``).
+        if system.n_contacts and settings.exponents <= system.dim - system.n_contacts:
+            return "switch"
+        return "dp5"
     if name == "switch":
         return name
     if name not in METHODS:
         raise InputError("settings.method", f"method {name!r} is not available", ", ".join(METHODS) + ", auto")
     return name
+
+
+def starts_stiff(system, params, settings):
+    """Whether a switching run starts with the Rosenbrock method: where a mass sticks at a high
+    contraction rate and the law's velocity weakening gamma makes the masses stick much of the
+    time (the rule ``auto`` used before the switch, benchmarks/stiff.py: Rodas5P beat DP5 at every
+    tolerance on Figs. 3, 7, 17, 18 and the Fig. 12 line, gamma 2..3, rates 5e3..4.5e4; on the
+    Fig. 28 line it tied at gamma 0.25 and lost at 0.15), or above a rate of 5e4, where DP5's
+    steps shrink like 1/eps whatever gamma (Fig. 28 at gamma 0.15, eps 1e5: 9.3e6 DP5 steps for
+    20 time units against 6.4e3 Rodas5P steps). Only the first steps depend on it."""
+    rate = stiffness_ratio(system, params)
+    return ((rate > 5e4 or (rate > 2000.0 and params.get("gamma", 0.0) >= 0.2))
+            and settings.exponents <= system.dim - system.n_contacts)
 
 
 def stiffness_ratio(system, params):
@@ -150,8 +150,7 @@ class Stepper:
             self._args = ()
         elif method == "switch":
             explicit, stiff = METHODS["dp5"], METHODS["rodas5p"]
-            icfg[L.FAMILY] = (L.FAMILY_ROSENBROCK if resolve_method(sysm, params, replace(settings, method="auto"))
-                              == "rodas5p" else L.FAMILY_ERK)
+            icfg[L.FAMILY] = L.FAMILY_ROSENBROCK if starts_stiff(sysm, params, settings) else L.FAMILY_ERK
             icfg[L.CONTROLLER] = L.CTRL_PI
             icfg[L.SWITCHING] = 1
             self._kernel = advance_switching

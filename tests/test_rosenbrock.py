@@ -14,7 +14,7 @@ from stickslip_core.integrators.rosenbrock import lu_factor, lu_solve, ros_step
 from stickslip_core.integrators.tableaus import ROS34PW2
 from stickslip_core.integrators.variational import extended_rhs
 from stickslip_core.lyapunov import exponents_from_run
-from stickslip_core.orbit import resolve_method, run_orbit
+from stickslip_core.orbit import resolve_method, run_orbit, starts_stiff
 from stickslip_core.settings import Settings
 from stickslip_core.systems import get_system
 
@@ -385,26 +385,26 @@ def test_lorenz_exponents_by_ros34pw2():
     assert abs(ex.values.sum() - ex.divergence_mean) < 1e-4 * 21.0
 
 
-def test_auto_picks_the_stiff_solver_only_where_it_pays():
-    """Rodas5P where a mass sticks at a high contraction rate and the velocity weakening makes
-    it stick much of the time, at any tolerance, for up to two exponents (benchmarks/stiff.py);
-    DP5 elsewhere."""
+def test_auto_picks_the_switch_and_where_it_starts_stiff():
+    """auto: the per-step DP5/Rodas5P switch on the friction model for up to two exponents, DP5
+    otherwise; the switch starts with Rodas5P where a mass sticks at a high contraction rate and
+    the velocity weakening makes it stick much of the time (benchmarks/stiff.py)."""
     sysm = get_system("stickslip")
     fig7 = sysm.params(FIG7[0])
     for rtol in (1e-4, 1e-6, 1e-8, 1e-10):
         for m in (0, 1, 2):
-            assert resolve_method(sysm, fig7, Settings(method="auto", rtol=rtol, exponents=m)) == "rodas5p"
+            s = Settings(method="auto", rtol=rtol, exponents=m)
+            assert resolve_method(sysm, fig7, s) == "switch" and starts_stiff(sysm, fig7, s)
     # the lower tangent vectors live in the stiff directions: every method must resolve them
     for m in (3, 4):
         assert resolve_method(sysm, fig7, Settings(method="auto", rtol=1e-8, exponents=m)) == "dp5"
-    # the Fig. 9 default point (contraction rate 637, it does not stick)
-    assert resolve_method(sysm, sysm.params(), Settings(method="auto", rtol=1e-6, exponents=1)) == "dp5"
-    # eps = 1e2 makes Fig. 7's law soft (rate 637): explicit steps are then set by accuracy
-    assert resolve_method(sysm, dict(fig7, eps=1e2), Settings(method="auto")) == "dp5"
-    # weak velocity weakening: the masses stick little, DP5's stability-bound steps are few
-    # (the Fig. 28 line at gamma = 0.15, measured 0.4-0.9x for Rodas5P)
-    assert resolve_method(sysm, dict(fig7, gamma=0.15), Settings(method="auto")) == "dp5"
-    assert resolve_method(get_system("lorenz"), get_system("lorenz").params(), Settings(method="auto")) == "dp5"
+    one = Settings(method="auto", exponents=1)
+    # the Fig. 9 default point (contraction rate 637, it does not stick), a soft law, weak weakening
+    assert not starts_stiff(sysm, sysm.params(), one)
+    assert not starts_stiff(sysm, dict(fig7, eps=1e2), one)
+    assert not starts_stiff(sysm, dict(fig7, gamma=0.15), one)
+    assert starts_stiff(sysm, dict(fig7, gamma=0.15, eps=1e5), one)   # rate 6.4e5: stiff whatever gamma
+    assert resolve_method(get_system("lorenz"), get_system("lorenz").params(), one) == "dp5"
     assert resolve_method(sysm, fig7, Settings(method="ros34pw2")) == "ros34pw2"
 
 
