@@ -482,6 +482,21 @@ def _nan_outputs(rec):
     return ", ".join(bad)
 
 
+def _warm_up(scene, point):
+    """One time unit of the chunk's first point, untimed: compiles (or loads from the cache) every
+    kernel the points will use, so that a cold cache's compile time (15-20 s) is not booked as
+    the first points' cost in the atlas. A failure here is left to the point itself to report."""
+    from dataclasses import replace
+
+    from .point import compute_point
+    try:
+        compute_point(scene.system, point.params, scene.x0,
+                      replace(scene.settings, transient=0.0, time=1.0, target_stderr=0.0, stop_when_periodic=False,
+                              max_wall=0.0))
+    except Exception:       # noqa: BLE001 - the timed computation of the point reports it
+        pass
+
+
 def run_chunk(scene, k, n, out, comm=None, schedule="counter", progress="auto", log_every=30.0,
               expect_ranks=None, compute=None, stream=None):
     """Compute chunk k of n of ``scene`` on the ranks of ``comm`` (default: ``world()``) and write
@@ -520,6 +535,8 @@ def run_chunk(scene, k, n, out, comm=None, schedule="counter", progress="auto", 
             prog.update(done)
 
     mine = {}
+    if compute is None and chunk.units:
+        _warm_up(scene, chunk.units[0].points[0])
     compute_s = 0.0
     cpu0 = time.process_time()
     try:
