@@ -306,7 +306,6 @@ def _advance(sid, p, A, b, c, e, P, q, A2, b2, c2, e2, P2, q2, cfg, icfg, z, t0,
     s = b.size
     N = z.size
     two_estimates = family == L.FAMILY_ERK and e.size > s + 1
-    n_dense = P.shape[0]
 
     z[N - 1] = 0.0
     start = start_status(z, n, escape)
@@ -341,23 +340,19 @@ def _advance(sid, p, A, b, c, e, P, q, A2, b2, c2, e2, P2, q2, cfg, icfg, z, t0,
             status = L.NONFINITE if last_nonfinite else L.STEP_UNDERFLOW
             break
 
+        # One method: both tableaus are the same (``advance``); switching: the first is the
+        # explicit, the second the Rosenbrock method.
         if family == L.FAMILY_ERK:
             s = b.size
             Ps = P
             qs = q
             erk_step(sid, p, z, h_try, A, b, e, n, m, need_div, K, z_new, z_tmp, err, W[0], J, counts)
-        elif switching:
+        else:
             s = b2.size
             Ps = P2
             qs = q2
             ros_step(sid, p, z, h_try, A2, b2, c2, e2, n, m, need_div, K, W, z_new, z_tmp, err, J, LU, piv, Hs,
                      counts)
-            stats[L.N_DECOMP] += 1
-        else:
-            s = b.size
-            Ps = P
-            qs = q
-            ros_step(sid, p, z, h_try, A, b, c, e, n, m, need_div, K, W, z_new, z_tmp, err, J, LU, piv, Hs, counts)
             stats[L.N_DECOMP] += 1
         stats[L.N_STEPS] += 1
 
@@ -395,8 +390,8 @@ def _advance(sid, p, A, b, c, e, P, q, A2, b2, c2, e2, P2, q2, cfg, icfg, z, t0,
         last_nonfinite = False
 
         if sec_k >= 0 and accumulate:
-            if n_dense > s + 1 and section_may_cross(sec_k, sec_c, z, z_new, K, s):
-                dense_stages(sid, p, z, h_try, A, s, n_dense, n, m, need_div, K, z_tmp, LU, counts)
+            if Ps.shape[0] > s + 1 and section_may_cross(sec_k, sec_c, z, z_new, K, s):
+                dense_stages(sid, p, z, h_try, A, s, Ps.shape[0], n, m, need_div, K, z_tmp, LU, counts)
             _sections(sec_k, sec_c, sec_dir, t, h_try, z, z_new, K, s, Ps, n, poinc, stats)
         if accumulate:
             nc = sysk.slip_velocities(sid, z_new, p, w)

@@ -17,15 +17,43 @@ from .variational import extended_rhs
 
 
 @nb.njit(cache=True, _nrt=False)
+def _accumulate(h, w, off, K, n_terms, out, N):
+    """out[:N] += h * sum_{j < n_terms} w[off + j] K[j, :N] (skipping zero weights)."""
+    for j in range(n_terms):
+        a = h * w[off + j]
+        if a != 0.0:
+            for r in range(N):
+                out[r] += a * K[j, r]
+
+
+@nb.njit(cache=True, _nrt=False)
 def _combine(z, h, coef, row, K, n_terms, out, N):
     """out[:N] = z[:N] + h * sum_{j < n_terms} coef[row, j] K[j, :N] (skipping zero coefficients)."""
     for r in range(N):
         out[r] = z[r]
-    for j in range(n_terms):
-        a = h * coef[row, j]
-        if a != 0.0:
-            for r in range(N):
-                out[r] += a * K[j, r]
+    _accumulate(h, coef[row], 0, K, n_terms, out, N)
+
+
+@nb.njit(cache=True, _nrt=False)
+def step_solution(z, h, b, K, s, N, z_new):
+    """z_new = z + h sum_{j < s} b_j K_j on components :N (the rest copied from z); shared by
+    every explicit kernel."""
+    for r in range(z.size):
+        z_new[r] = z[r]
+    _accumulate(h, b, 0, K, s, z_new, N)
+
+
+@nb.njit(cache=True, _nrt=False)
+def step_error(h, e, K, s, N, err, err2):
+    """err = h sum_{j <= s} e_j K_j on components :N (zero beyond), and for a tableau with two
+    estimates (e of size 2 (s + 1)) err2 from e's second half."""
+    for r in range(err.size):
+        err[r] = 0.0
+    _accumulate(h, e, 0, K, s + 1, err, N)
+    if e.size > s + 1:
+        for r in range(err2.size):
+            err2[r] = 0.0
+        _accumulate(h, e, s + 1, K, s + 1, err2, N)
 
 
 @nb.njit(cache=True, _nrt=False)
@@ -41,31 +69,9 @@ def erk_step(sid, p, z, h, A, b, e, n, m, need_div, K, z_new, z_tmp, err, err2, 
     for i in range(1, s):
         _combine(z, h, A, i, K, i, z_tmp, N)
         n_jac += extended_rhs(sid, p, z_tmp, n, m, need_div, K[i], J)
-    for r in range(N, z.size):
-        z_new[r] = z[r]
-        err[r] = 0.0
-    for r in range(N):
-        z_new[r] = z[r]
-        err[r] = 0.0
-    for j in range(s):
-        a = h * b[j]
-        if a != 0.0:
-            for r in range(N):
-                z_new[r] += a * K[j, r]
+    step_solution(z, h, b, K, s, N, z_new)
     n_jac += extended_rhs(sid, p, z_new, n, m, need_div, K[s], J)
-    for j in range(s + 1):
-        a = h * e[j]
-        if a != 0.0:
-            for r in range(N):
-                err[r] += a * K[j, r]
-    if e.size > s + 1:
-        for r in range(z.size):
-            err2[r] = 0.0
-        for j in range(s + 1):
-            a = h * e[s + 1 + j]
-            if a != 0.0:
-                for r in range(N):
-                    err2[r] += a * K[j, r]
+    step_error(h, e, K, s, N, err, err2)
     stats_rhs_jac[0] += s
     stats_rhs_jac[1] += n_jac
 

@@ -75,7 +75,7 @@ from . import layout as L
 from .control import error_norm, pi_factor
 from .dense import dense_component, dense_state
 from .driver import _EPS_T, _H_TINY, _locate, _sections, orthonormalise, start_status
-from .erk import _combine
+from .erk import _combine, step_error, step_solution
 from .tableaus import DP5
 from .variational import tangent_rhs
 
@@ -103,27 +103,15 @@ def _mode_rhs(p, mode, z, n, m, out, J):
 @nb.njit(cache=True, _nrt=False)
 def _mode_step(p, mode, z, h, A, b, e, n, m, K, z_new, z_tmp, err, J):
     """One explicit RK step of the mode's field, with ``erk.erk_step``'s conventions and its
-    stage sums (K[0] = F(z) on entry; K[s] = F(z_new), J = J(z_new), err = h sum e_j K_j on
-    exit)."""
+    sums (K[0] = F(z) on entry; K[s] = F(z_new), J = J(z_new), err = h sum e_j K_j on exit)."""
     s = b.size
     N = z.size
     for i in range(1, s):
-        _combine(z, h, A, i, K, i, z_tmp, z.size)
+        _combine(z, h, A, i, K, i, z_tmp, N)
         _mode_rhs(p, mode, z_tmp, n, m, K[i], J)
-    for r in range(N):
-        z_new[r] = z[r]
-        err[r] = 0.0
-    for j in range(s):
-        a = h * b[j]
-        if a != 0.0:
-            for r in range(N):
-                z_new[r] += a * K[j, r]
+    step_solution(z, h, b, K, s, N, z_new)
     _mode_rhs(p, mode, z_new, n, m, K[s], J)
-    for j in range(s + 1):
-        a = h * e[j]
-        if a != 0.0:
-            for r in range(N):
-                err[r] += a * K[j, r]
+    step_error(h, e, K, s, N, err, err)
 
 
 # ----------------------------------------------------------------------------- event functions
