@@ -77,30 +77,37 @@ def friction_curvature(w, eps, gamma):
 def _rhs_given(x, p, f1, f2, out):
     """Eq. (7) with the friction forces f(w_1) = f1 and f(w_2) = f2 given."""
     y1, v1, y2, v2 = x[0], x[1], x[2], x[3]
+    # Multiplying by 1/xi_i (which depends on the parameters alone, so the divisions run while the
+    # arctangents are computed) instead of dividing by xi_i takes a division off the chain
+    # state -> friction -> acceleration that a Runge-Kutta stage waits for.
+    r1 = 1.0 / p[XI1]
+    r2 = 1.0 / p[XI2]
     k = 1.0 + p[BETA1]
     c = p[ALPHA0] * (v1 - v2)
     out[0] = v1
-    out[1] = (-f1 - c - p[ALPHA1] * v1 - k * y1 - p[BETA2] * y1 ** 3 + y2) / p[XI1]
+    out[1] = (-f1 - c - p[ALPHA1] * v1 - k * y1 - p[BETA2] * y1 ** 3 + y2) * r1
     out[2] = v2
-    out[3] = (-p[BETA] * f2 + c - p[ALPHA2] * v2 - k * y2 - p[BETA2] * y2 ** 3 + y1) / p[XI2]
+    out[3] = (-p[BETA] * f2 + c - p[ALPHA2] * v2 - k * y2 - p[BETA2] * y2 ** 3 + y1) * r2
 
 
 @nb.njit(cache=True, inline="always")
 def _jac_given(x, p, s1, s2, J):
     """The Jacobian of Eq. (7) with the friction slopes f'(w_1) = s1 and f'(w_2) = s2 given."""
     y1, y2 = x[0], x[2]
+    r1 = 1.0 / p[XI1]
+    r2 = 1.0 / p[XI2]
     k = 1.0 + p[BETA1]
     J[:, :] = 0.0
     J[0, 1] = 1.0
     J[2, 3] = 1.0
-    J[1, 0] = (-k - 3.0 * p[BETA2] * y1 * y1) / p[XI1]
-    J[1, 1] = (-s1 - p[ALPHA0] - p[ALPHA1]) / p[XI1]
-    J[1, 2] = 1.0 / p[XI1]
-    J[1, 3] = p[ALPHA0] / p[XI1]
-    J[3, 0] = 1.0 / p[XI2]
-    J[3, 1] = p[ALPHA0] / p[XI2]
-    J[3, 2] = (-k - 3.0 * p[BETA2] * y2 * y2) / p[XI2]
-    J[3, 3] = (-p[BETA] * s2 - p[ALPHA0] - p[ALPHA2]) / p[XI2]
+    J[1, 0] = (-k - 3.0 * p[BETA2] * y1 * y1) * r1
+    J[1, 1] = (-s1 - p[ALPHA0] - p[ALPHA1]) * r1
+    J[1, 2] = r1
+    J[1, 3] = p[ALPHA0] * r1
+    J[3, 0] = r2
+    J[3, 1] = p[ALPHA0] * r2
+    J[3, 2] = (-k - 3.0 * p[BETA2] * y2 * y2) * r2
+    J[3, 3] = (-p[BETA] * s2 - p[ALPHA0] - p[ALPHA2]) * r2
 
 
 @nb.njit(cache=True, _nrt=False)
