@@ -1,5 +1,5 @@
-"""CPU time, steps and lambda1 of the stiff solvers ROS34PW2 and Rodas5P against explicit DP5 on
-sticking cases, compared at equal error.
+"""CPU time, steps and lambda1 of the stiff solvers ROS34PW2, Rodas5P and the DP5/Rodas5P switch
+(what ``auto`` runs) against explicit DP5 on sticking cases, compared at equal error.
 
 For the sticking cases of the paper (Figs. 3, 7, 17, 18 and points of the Fig. 12 / Fig. 28
 families, parameters and initial conditions from the captions and SPEC's scene table,
@@ -12,6 +12,8 @@ model with ``--exponents`` tangent vectors (default 1: lambda1; in the error con
 * ``rodas5p`` at ``--rodas-rtols`` with atol = rtol / 100 (the settings' default ratio) and at
   ``--rodas-rtols-unit-atol`` with atol = rtol: the tangent vectors are unit vectors, whose
   small components atol = rtol / 100 resolves far below what lambda1 needs,
+* ``switch`` (DP5 or Rodas5P per step, ``driver._stiffness_switch``; ``auto`` on these cases) at
+  ``--switch-rtols``, atol = rtol / 100,
 * a reference, ``dp5`` at ``--ref-rtol`` (default 1e-10, atol / 100).
 
 The error of a run is |lambda1 - lambda1_ref| (and |lambda_m - lambda_m_ref| of the last
@@ -61,7 +63,7 @@ CASES = {
     "f28g0.25": (dict(_FIG12, xi2=0.7, gamma=0.25), _FIG12_X0),
 }
 
-STIFF = ("ros34pw2", "rodas5p")
+STIFF = ("ros34pw2", "rodas5p", "switch")
 FIELDS = ("case", "method", "rtol", "atol", "exponents", "cpu_s", "wall_s", "n_steps", "n_rejected", "n_rhs",
           "lambda1", "stderr", "lambda1_err", "lambda_last_err", "poincare_err", "n_crossings", "stick1", "stick2",
           "status")
@@ -128,6 +130,7 @@ def main(argv=None):
     ap.add_argument("--ros-rtols", default="1e-3,1e-4,1e-5,1e-6,1e-7,1e-8")
     ap.add_argument("--rodas-rtols", default="1e-4,1e-6,1e-8")
     ap.add_argument("--rodas-rtols-unit-atol", default="1e-4,1e-5,1e-6,1e-7,1e-8,3e-9,1e-9,3e-10")
+    ap.add_argument("--switch-rtols", default="1e-4,1e-5,1e-6,1e-7,1e-8,1e-9")
     ap.add_argument("--ref-rtol", type=float, default=1e-10)
     ap.add_argument("--out", default=str(Path(__file__).parent / "out" / "stiff.csv"))
     args = ap.parse_args(argv)
@@ -136,7 +139,8 @@ def main(argv=None):
     todo = ([("dp5", r, r * 1e-2) for r in _floats(args.dp5_rtols)]
             + [("ros34pw2", r, r * 1e-2) for r in _floats(args.ros_rtols)]
             + [("rodas5p", r, r * 1e-2) for r in _floats(args.rodas_rtols)]
-            + [("rodas5p", r, r) for r in _floats(args.rodas_rtols_unit_atol)])
+            + [("rodas5p", r, r) for r in _floats(args.rodas_rtols_unit_atol)]
+            + [("switch", r, r * 1e-2) for r in _floats(args.switch_rtols)])
 
     # Compile (or load from the cache) every step family before timing anything.
     for method in ("dp5",) + STIFF:
