@@ -37,7 +37,7 @@ from stickslip_core.sections import Section
 from stickslip_core.settings import Settings
 from stickslip_core.systems import REGISTRY, get_system
 from stickslip_core.systems import kernels as sysk
-from stickslip_core.integrators.control import pi_factor
+from stickslip_core.integrators.control import error_norm, pi_factor
 from stickslip_core.integrators.variational import tangent_rhs
 
 # Renormalisation interval of the peers' single tangent vector, in time units. With one vector
@@ -822,7 +822,7 @@ def _lean_F(sid, p, z, n, m, out, J):
 
 
 @nb.njit(cache=True)
-def _lean_dp5(sid, x0, p, m, T, rtol, atol, hmax, A, b, e):
+def _lean_dp5(sid, x0, p, m, T, rtol, atol, rtol_t, hmax, A, b, e):
     """The least an adaptive DP5 with m tangent vectors must do per step: 6 new stages
     (FSAL), stage sums ordered for vectorisation, the error norm over state and tangent
     vectors, the PI controller of ``integrators.control``, normalisation of the tangent vectors
@@ -869,11 +869,7 @@ def _lean_dp5(sid, x0, p, m, T, rtol, atol, hmax, A, b, e):
                 for r in range(N):
                     err[r] += c * K[j, r]
         steps += 1
-        en = 0.0
-        for r in range(N):
-            sc = (atol if r < n else max(atol, rtol)) + rtol * max(abs(z[r]), abs(zn[r]))   # as control.error_norm
-            en += (err[r] / sc) ** 2
-        en = math.sqrt(en / N)
+        en = error_norm(err, z, zn, N, rtol, atol, n, rtol_t)
         accepted = en <= 1.0
         fac = pi_factor(en, err_old, q, accepted)
         if not accepted:
@@ -914,10 +910,11 @@ def lean_dp5_ns(system_name, params=None, x0=None, m=1, T=100.0, rtol=1e-8, atol
     p = sysm.param_vector(sysm.params(params))
     x = sysm.initial_state(x0)
     A, b, e = np.ascontiguousarray(DP5.A), np.ascontiguousarray(DP5.b), np.ascontiguousarray(DP5.e)
-    _lean_dp5(sysm.sid, x, p, m, 0.01, rtol, atol, hmax, A, b, e)
+    rtol_t = rtol * Settings().tangent_tol_factor
+    _lean_dp5(sysm.sid, x, p, m, 0.01, rtol, atol, rtol_t, hmax, A, b, e)
     best, steps = math.inf, 0
     for _ in range(repeats):
         c0 = time.process_time()
-        steps, _ = _lean_dp5(sysm.sid, x, p, m, T, rtol, atol, hmax, A, b, e)
+        steps, _ = _lean_dp5(sysm.sid, x, p, m, T, rtol, atol, rtol_t, hmax, A, b, e)
         best = min(best, time.process_time() - c0)
     return best / max(steps, 1) * 1e9, steps

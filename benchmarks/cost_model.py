@@ -111,7 +111,7 @@ def profile_rows(scene_doc, params, x0, quick):
         acc = 0.0
         for k in range(reps):
             z1[0] = 1e-12 * k
-            en = error_norm(err, z0, z1, n_ctl, 1e-8, 1e-10, 4)
+            en = error_norm(err, z0, z1, n_ctl, 1e-8, 1e-10, 4, 1e-7)
             acc += pi_factor(en, 0.5, 5.0, en <= 1.0)
         return acc
 

@@ -128,6 +128,7 @@ class Stepper:
         cfg[L.SECTION_VALUE] = section.value if section else 0.0
         cfg[L.STICK_THRESHOLD] = settings.stick_threshold / params["eps"] if "eps" in params else 0.0
         cfg[L.H_FIXED] = min(settings.h, cfg[L.H_MAX])
+        cfg[L.TANGENT_RTOL] = settings.rtol * settings.tangent_tol_factor
         icfg = self.icfg = np.zeros(L.N_ICFG, dtype=np.int64)
         icfg[L.N_TANGENT] = m
         icfg[L.MAX_STEPS] = settings.max_steps

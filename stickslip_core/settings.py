@@ -28,6 +28,7 @@ class Settings:
     exponents: int = 0            # tangent vectors; 0 = state alone
     section: str = ""             # NAME=VALUE[:DIR]; empty: the system's default (stickslip: y1dot=0:-)
     tangent_in_error: bool = True
+    tangent_tol_factor: float = 10.0  # the tangent vectors' rtol (and atol) = rtol x this (docs/defaults.md)
     escape_norm: float = 1e4      # max |x_i| beyond which the orbit has escaped
     max_steps: int = 500_000_000
     max_poincare: int = 4096      # stored section points (all are counted)
@@ -42,7 +43,7 @@ class Settings:
     def validated(self):
         if self.method not in METHOD_NAMES:
             raise InputError("settings.method", f"unknown method {self.method!r}", ", ".join(METHOD_NAMES))
-        for name in ("rtol", "atol", "h", "h_max", "time", "escape_norm", "stick_threshold"):
+        for name in ("rtol", "atol", "h", "h_max", "time", "escape_norm", "stick_threshold", "tangent_tol_factor"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise InputError(f"settings.{name}", f"must be a finite number > 0, got {v!r}", "> 0")

@@ -278,9 +278,11 @@ def test_tangent_vectors_through_stick_and_release_match_finite_differences():
 
 def test_sum_of_exponents_is_the_divergence_and_infinite_count_is_the_rank_loss():
     # No stick in the window: finite, with the reversal saltations (checked above against det Phi).
-    pr = compute_point("stickslip_exact", FIG7, (3.0, 0.0, 3.0, 0.0), _settings(5.0, m=4))
+    s = _settings(5.0, m=4)
+    pr = compute_point("stickslip_exact", FIG7, (3.0, 0.0, 3.0, 0.0), s)
     assert np.all(np.isfinite(pr.exponents))
-    assert pr.exponents.sum() == pytest.approx(pr.divergence_mean, rel=1e-9)
+    # to ten times the tangent vectors' tolerance (integration error of log |det Phi|)
+    assert pr.exponents.sum() == pytest.approx(pr.divergence_mean, rel=10 * s.rtol * s.tangent_tol_factor)
     # Fig. 17: mass 2 never sticks (beta = 0.04, xi2 = 2), mass 1 does: one direction collapses.
     pr = compute_point("stickslip_exact", FIG17, FIG17_X0, _settings(300.0, m=4, rtol=1e-8, section="y2dot=0:-"))
     assert pr.stick_fraction[1] == 0 and pr.stick_fraction[0] > 0.5
@@ -306,14 +308,15 @@ def test_a_stick_in_the_transient_only_does_not_collapse_the_spectrum():
     params = dict(gamma=0.1, beta=1.0, v0=1.0, alpha0=0.1, alpha1=0.5, alpha2=0.5, beta1=0.1, beta2=0.1, xi1=0.5,
                   xi2=0.7)
     x0 = (0.0, 1.0, 0.0, 1.0)
-    pr = compute_point("stickslip_exact", params, x0, _settings(400.0, m=4, rtol=1e-8, transient=30.0))
+    st = _settings(400.0, m=4, rtol=1e-8, transient=30.0)
+    pr = compute_point("stickslip_exact", params, x0, st)
     s = get_system("stickslip_exact")
     J = np.zeros((4, 4))
     trace = stickslip_exact.jac(pr.x_final, s.param_vector(s.params(params)), np.array([-1, -1]), J)
     re = np.sort(np.linalg.eigvals(J).real)[::-1]
     np.testing.assert_allclose(pr.exponents, re, atol=4e-3)
     assert pr.divergence_mean == pytest.approx(trace, rel=1e-8)
-    assert pr.exponents.sum() == pytest.approx(pr.divergence_mean, rel=1e-8)
+    assert pr.exponents.sum() == pytest.approx(pr.divergence_mean, rel=10 * st.rtol * st.tangent_tol_factor)
     pr0 = compute_point("stickslip_exact", params, x0, _settings(40.0, m=4, rtol=1e-8))
     assert np.all(pr0.exponents[2:] == -np.inf) and np.all(np.isfinite(pr0.exponents[:2]))
 

@@ -295,7 +295,7 @@ def test_l_stable_on_a_stiff_forced_problem_without_step_size_collapse():
         T = _pr_j(Y)
         y1, raw = u_form_step(_pr_f, T, Y, h)
         est = np.linalg.solve(np.eye(2) - h * TAB.gamma * T, raw)
-        en = error_norm(est, Y, y1, 1, rtol, atol, 1)
+        en = error_norm(est, Y, y1, 1, rtol, atol, 1, rtol)
         ok = en <= 1.0
         fac = pi_factor(en, err_old, 3.0, ok)
         if ok:
@@ -348,14 +348,16 @@ def test_sticking_fig3_agrees_with_dp5_at_20x_fewer_steps():
     lam = [exponents_from_run(r).values[0] for r in (ros, ref)]
     assert abs(lam[0] - lam[1]) < 2e-5, lam
     assert len(ros.poincare) == len(ref.poincare) >= 3
-    np.testing.assert_allclose(ros.poincare[:, 0], ref.poincare[:, 0], atol=1e-4)   # phase error ~ rtol T
+    # phase error ~ rtol T = 5e-4 (measured 1.6e-4; 8e-5 with the tangent vectors at rtol itself)
+    np.testing.assert_allclose(ros.poincare[:, 0], ref.poincare[:, 0], atol=2.5e-4)
     np.testing.assert_allclose(ros.poincare[:, 1:], ref.poincare[:, 1:], atol=1e-5)
     assert dp5.stats["n_steps"] > 20 * ros.stats["n_steps"], (dp5.stats, ros.stats)
 
 
 def test_full_spectrum_of_a_sticking_case_obeys_liouville():
-    """Fig. 7 (both masses stick at first): sum of the four exponents = mean divergence."""
-    run = _run(FIG7, "ros34pw2", 1e-6, 2.0, m=4)
+    """Fig. 7 (both masses stick at first): sum of the four exponents = mean divergence (to
+    1e-5 with the tangent vectors at rtol 1e-6, the default tangent_tol_factor over rtol 1e-7)."""
+    run = _run(FIG7, "ros34pw2", 1e-7, 2.0, m=4)
     ex = exponents_from_run(run)
     assert np.all(run.stick_time / 2.0 > 0.5)
     assert abs(ex.values.sum() - ex.divergence_mean) < 1e-5 * abs(ex.divergence_mean), (ex.values, ex.divergence_mean)
@@ -685,10 +687,12 @@ def test_rodas5p_full_spectrum_of_a_sticking_case_obeys_liouville():
 
 def test_rodas5p_agrees_with_dp5_at_tight_tolerance_at_far_fewer_steps():
     """Fig. 3 over 50 time units (it sticks 90% of the time): lambda1 and the Poincare points of
-    Rodas5P at rtol 1e-9 and of DP5 at 1e-11 agree to the integration error."""
+    Rodas5P at rtol 1e-9 and of DP5 at 1e-11 agree to the integration error (tangent vectors
+    at the state's rtol, as for a reference run: with the default factor 10 lambda1 differs by
+    3e-9)."""
     T = 50.0
-    ros = _run(FIG3, "rodas5p", 1e-9, T)
-    ref = _run(FIG3, "dp5", 1e-11, T)
+    ros = _run(FIG3, "rodas5p", 1e-9, T, tangent_tol_factor=1.0)
+    ref = _run(FIG3, "dp5", 1e-11, T, tangent_tol_factor=1.0)
     assert np.all(ros.stick_time / T > 0.8)
     lam = [exponents_from_run(r).values[0] for r in (ros, ref)]
     assert abs(lam[0] - lam[1]) < 2e-9, lam                                        # measured 1.4e-10

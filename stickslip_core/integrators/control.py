@@ -7,12 +7,15 @@ tangent vectors: with the state alone controlled the tangent dynamics of a stick
 integrated far outside their stability region and lambda1 comes out wrong by orders of
 magnitude (SPEC, numerical pitfalls).
 
-The tangent components (index >= n_state) are scaled with atol_t = max(atol, rtol): after each
+The tangent components (index >= n_state) have their own tolerances, rtol_t and atol_t =
+max(atol, rtol_t), rtol_t = rtol x ``Settings.tangent_tol_factor`` (default 10): after each
 re-orthonormalisation a tangent vector has norm 1, and what log r_kk needs is its error
 relative to that norm, not each small component (those along the contracting directions) to
-the absolute accuracy of the state. The state's atol would ask 1e-10 of them at the default
-settings, and with it Rodas5P took 1.7-1.8x the steps on the sticking cases of
-benchmarks/stiff.py; at equal lambda1 error the scaled norm is 1.4-1.5x cheaper (Figs. 7, 17).
+the absolute accuracy of the state; and the exponents they give carry statistical errors of
+1e-4..1e-2 over the default averaging time, so tangent errors of 1e-7 are four orders below
+what the averaging leaves. The state's atol asked 1e-10 of them, and with it Rodas5P took
+1.7-1.8x the steps on the sticking cases of benchmarks/stiff.py; a factor 10 looser than the
+state's rtol saves another 10-37% of the steps (docs/defaults.md).
 """
 import math
 
@@ -26,13 +29,17 @@ PI_BETA = 0.04      # Gustafsson's PI term as in DOPRI5
 
 
 @nb.njit(cache=True, _nrt=False)
-def error_norm(err_vec, z_old, z_new, n_controlled, rtol, atol, n_state):
-    """The weighted RMS norm over the first n_controlled components, the first n_state of them
-    (the state) with atol, the rest (tangent vectors) with max(atol, rtol)."""
+def error_norm(err_vec, z_old, z_new, n_controlled, rtol, atol, n_state, rtol_t):
+    """The weighted RMS norm over the first n_controlled components: the first n_state of
+    them (the state) with (atol, rtol), the rest (tangent vectors) with rtol_t and atol_t =
+    max(atol, rtol_t)."""
     s = 0.0
-    atol_t = max(atol, rtol)
+    atol_t = max(atol, rtol_t)
     for i in range(n_controlled):
-        sc = (atol if i < n_state else atol_t) + rtol * max(abs(z_old[i]), abs(z_new[i]))
+        if i < n_state:
+            sc = atol + rtol * max(abs(z_old[i]), abs(z_new[i]))
+        else:
+            sc = atol_t + rtol_t * max(abs(z_old[i]), abs(z_new[i]))
         r = err_vec[i] / sc
         s += r * r
     return math.sqrt(s / n_controlled)

@@ -297,6 +297,7 @@ def _advance(sid, p, A, b, c, e, P, q, A2, b2, c2, e2, P2, q2, cfg, icfg, z, t0,
     n_ctl = n * (1 + m) if icfg[L.TANGENT_IN_ERROR] != 0 else n
     rtol = cfg[L.RTOL]
     atol = cfg[L.ATOL]
+    rtol_t = cfg[L.TANGENT_RTOL] if cfg[L.TANGENT_RTOL] > 0.0 else rtol
     hmax = cfg[L.H_MAX]
     stick_thr = cfg[L.STICK_THRESHOLD]
     escape = cfg[L.ESCAPE_NORM]
@@ -373,9 +374,9 @@ def _advance(sid, p, A, b, c, e, P, q, A2, b2, c2, e2, P2, q2, cfg, icfg, z, t0,
             accepted = finite and incr < rtol
             fac = paper_factor(incr, rtol) if finite else 0.1
         else:
-            en = error_norm(err, z, z_new, n_ctl, rtol, atol, n) if finite else math.inf
+            en = error_norm(err, z, z_new, n_ctl, rtol, atol, n, rtol_t) if finite else math.inf
             if two_estimates and finite:
-                en = combined_norm(en, error_norm(W[0], z, z_new, n_ctl, rtol, atol, n))
+                en = combined_norm(en, error_norm(W[0], z, z_new, n_ctl, rtol, atol, n, rtol_t))
             finite = finite and math.isfinite(en)
             accepted = finite and en <= 1.0
             fac = pi_factor(en, err_old, qs, accepted) if finite else 0.1

@@ -399,6 +399,7 @@ def _loop(A, b, e, P, q, p, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats,
     tan_err = icfg[L.TANGENT_IN_ERROR] != 0
     rtol = cfg[L.RTOL]
     atol = cfg[L.ATOL]
+    rtol_t = cfg[L.TANGENT_RTOL] if cfg[L.TANGENT_RTOL] > 0.0 else rtol
     hmax = cfg[L.H_MAX]
     escape = cfg[L.ESCAPE_NORM]
     s = b.size
@@ -476,7 +477,7 @@ def _loop(A, b, e, P, q, p, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats,
             if not math.isfinite(z_new[r]):
                 finite = False
                 break
-        en = error_norm(err, z, z_new, n_ctl, rtol, atol, n) if finite else math.inf
+        en = error_norm(err, z, z_new, n_ctl, rtol, atol, n, rtol_t) if finite else math.inf
         finite = finite and math.isfinite(en)
         accepted = finite and en <= 1.0
         fac = pi_factor(en, err_old, q, accepted) if finite else 0.1

@@ -143,6 +143,7 @@ properties:
         x-allowed: "needs: lambda_max, regime (1 exponent), spectrum or {spectrum: M}"
       section: {description: "Poincare section NAME=VALUE[:DIR], DIR + (upward), - (downward) or both; period counts its crossings. Empty: the system's default (stickslip y1dot=0:-, lorenz z=25:-), which the normalized scene then names explicitly.", type: string, default: ""}
       tangent_in_error: {description: Keep the tangent vectors inside the step-size error control., type: boolean, default: true}
+      tangent_tol_factor: {description: "The tangent vectors' tolerance in the error control, as a multiple of rtol (their atol is max(atol, rtol x factor)).", type: number, exclusiveMinimum: 0, default: 10.0}
       escape_norm: {description: "max |x_i| beyond which the orbit counts as escaped.", type: number, exclusiveMinimum: 0, default: 10000.0}
       max_steps: {description: Step limit per point (status max_steps beyond)., type: integer, minimum: 1, default: 500000000}
       max_poincare: {description: Section points stored per point (the atlas's crossing dimension; all are counted)., type: integer, minimum: 1, default: 4096}
