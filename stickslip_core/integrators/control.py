@@ -16,6 +16,9 @@ the absolute accuracy of the state; and the exponents they give carry statistica
 what the averaging leaves. The state's atol asked 1e-10 of them, and with it Rodas5P took
 1.7-1.8x the steps on the sticking cases of benchmarks/stiff.py; a factor 10 looser than the
 state's rtol saves another 10-37% of the steps (docs/defaults.md).
+
+The norm and the controller are inlined into the step loops (``inline="always"``; see
+``variational``).
 """
 import math
 
@@ -28,7 +31,7 @@ FAC_MAX = 10.0      # largest growth per step
 PI_BETA = 0.04      # Gustafsson's PI term as in DOPRI5
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, _nrt=False, inline="always")
 def error_norm(err_vec, z_old, z_new, n_controlled, rtol, atol, n_state, rtol_t):
     """The weighted RMS norm over the first n_controlled components: the first n_state of
     them (the state) with (atol, rtol), the rest (tangent vectors) with rtol_t and atol_t =
@@ -55,7 +58,7 @@ def combined_norm(err5, err3):
     return err5 * err5 / math.sqrt(d)
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, _nrt=False, inline="always")
 def pi_factor(err, err_old, q, accepted):
     """Step factor h_new/h of the PI controller (Gustafsson 1991; Hairer & Wanner's DOPRI5).
 

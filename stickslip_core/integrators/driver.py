@@ -168,10 +168,9 @@ SWITCH_AFTER = 3
 
 
 @nb.njit(cache=True, _nrt=False)
-def _stiffness_switch(family, h, z_new, z_tmp, K, s, J, n, to_stiff, to_explicit, cstate):
+def _stiffness_switch(family, h, z_new, y_s, K, s, J, n, to_stiff, to_explicit, cstate):
     """The family of the next step. Explicit: h |lambda| ~ h |F(z_new) - F(y_s)| / |z_new - y_s|
-    from the last two stages, both at t + h (y_s = z_tmp, the last stage's argument: DP5's
-    c_6 = c_7 = 1). Rosenbrock: h times the infinity norm of J (an upper bound of its spectral
+    from the last two stages, both at t + h (y_s the last stage's argument: DP5's c_6 = c_7 = 1). Rosenbrock: h times the infinity norm of J (an upper bound of its spectral
     radius; J is the Jacobian at z_new or z). Counts consecutive calls in cstate."""
     if family == L.FAMILY_ERK:
         num = 0.0
@@ -179,7 +178,7 @@ def _stiffness_switch(family, h, z_new, z_tmp, K, s, J, n, to_stiff, to_explicit
         for r in range(n):
             d = K[s, r] - K[s - 1, r]
             num += d * d
-            d = z_new[r] - z_tmp[r]
+            d = z_new[r] - y_s[r]
             den += d * d
         want = den > 0.0 and h * math.sqrt(num / den) > to_stiff
     else:
@@ -269,7 +268,7 @@ def advance_switching(sid, p, A, b, c, e, P, q, A2, b2, c2, e2, P2, q2, cfg, icf
     z_tmp = np.empty(N)
     err = np.empty(N)
     J = np.zeros((n, n))
-    W = np.empty((s + 1, N))     # Rosenbrock stage increments; W[0]: an ERK pair's second estimate
+    W = np.empty((s + 1, N))     # Rosenbrock stage increments; ERK: W[1..s-1] the stage arguments, W[0] a second estimate
     LU = np.empty((n, n))
     piv = np.empty(n, dtype=np.int64)
     Hs = np.empty((n + max(m, 1), n, n))   # Rosenbrock second-derivative work
@@ -349,7 +348,7 @@ def _advance(sid, p, A, b, c, e, P, q, A2, b2, c2, e2, P2, q2, cfg, icfg, z, t0,
             s = b.size
             Ps = P
             qs = q
-            erk_step(sid, p, z, h_try, A, b, e, n, m, need_div, K, z_new, z_tmp, err, W[0], J, counts)
+            erk_step(sid, p, z, h_try, A, b, e, n, m, need_div, K, z_new, W, err, J, counts)
         else:
             s = b2.size
             Ps = P2
@@ -404,7 +403,8 @@ def _advance(sid, p, A, b, c, e, P, q, A2, b2, c2, e2, P2, q2, cfg, icfg, z, t0,
             acc[L.ACC_TIME] += h_try
         t = t1 if final else t + h_try
         if switching:
-            family = _stiffness_switch(family, h_try, z_new, z_tmp, K, s, J, n, to_stiff, to_explicit, cstate)
+            # W[s - 1]: the explicit step's last stage argument (unused on the Rosenbrock side)
+            family = _stiffness_switch(family, h_try, z_new, W[s - 1], K, s, J, n, to_stiff, to_explicit, cstate)
         for r in range(N):
             z[r] = z_new[r]
             K[0, r] = K[s, r]

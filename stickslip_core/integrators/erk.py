@@ -6,10 +6,19 @@ proposed solution, K[1..s-1] the stages, K[s] = F(z_new) (the Jacobian work arra
 J at z_new's state) and err the embedded error estimate h * sum_j e_j K_j. The stages are
 evaluated straight into the rows of K (``variational``, hot-path convention).
 
-The stage sums run stage-outer, component-inner: each inner loop is a contiguous axpy over
-the extended state that the compiler vectorises, and zero coefficients of the tableau (a
-third of DP5's) cost nothing. Component-outer order (one dot product over j per component)
-measured 1.2-2.4x slower on the step arithmetic (benchmarks/point.py, part A).
+The stage sums are scattered as soon as a stage is known: once K_j is evaluated, its terms
+h a_ij K_j are added to every later stage's argument, and h b_j K_j, h e_j K_j to the solution
+and the error estimate. Stage j + 1 then waits only for its own last term, h a_{j+1,j} K_j,
+instead of the whole sum over the earlier stages: a Runge-Kutta step is a chain of dependent
+evaluations, and its length, not the count of multiply-adds (the same either way), sets the cost
+on a small system. Measured in one process, interleaved with the gathered form (each argument
+summed just before its stage by stage-outer axpys), in a bare DP5 loop at rtol 1e-8: Fig. 9 with
+the state alone 540 -> 440 ns per step, Lorenz 351 -> 232 ns; with one tangent vector 841 -> 735
+and 634 -> 513 ns. The helpers below are inlined into the step (numba's ``inline="always"``): as
+separately compiled functions the same sums cost more than the gathered form did (634 ns on Fig.
+9), since every call between compiled functions passes each array as a struct and returns a
+status, and nothing stays in registers across it. Each inner loop is a contiguous axpy over the
+extended state, and zero coefficients of the tableau (a third of DP5's) cost nothing.
 """
 import numba as nb
 
@@ -34,44 +43,84 @@ def _combine(z, h, coef, row, K, n_terms, out, N):
     _accumulate(h, coef[row], 0, K, n_terms, out, N)
 
 
-@nb.njit(cache=True, _nrt=False)
-def step_solution(z, h, b, K, s, N, z_new):
-    """z_new = z + h sum_{j < s} b_j K_j on components :N (the rest copied from z); shared by
-    every explicit kernel."""
+@nb.njit(cache=True, _nrt=False, inline="always")
+def begin_step(z, s, N, Z, z_new, err, err2, two_estimates):
+    """Start the sums of a step: the stage arguments Z[1..s-1] = z on components :N, z_new = z
+    (every component: those beyond N are not integrated), err = 0 (and err2 = 0)."""
+    for i in range(1, s):
+        for r in range(N):
+            Z[i, r] = z[r]
     for r in range(z.size):
         z_new[r] = z[r]
-    _accumulate(h, b, 0, K, s, z_new, N)
-
-
-@nb.njit(cache=True, _nrt=False)
-def step_error(h, e, K, s, N, err, err2):
-    """err = h sum_{j <= s} e_j K_j on components :N (zero beyond), and for a tableau with two
-    estimates (e of size 2 (s + 1)) err2 from e's second half."""
-    for r in range(err.size):
         err[r] = 0.0
-    _accumulate(h, e, 0, K, s + 1, err, N)
-    if e.size > s + 1:
+    if two_estimates:
         for r in range(err2.size):
             err2[r] = 0.0
-        _accumulate(h, e, s + 1, K, s + 1, err2, N)
+
+
+@nb.njit(cache=True, _nrt=False, inline="always")
+def stage_argument(h, A, K, j, Z, N):
+    """Complete stage j + 1's argument with its last term: Z[j + 1] += h a_{j+1,j} K_j."""
+    a = h * A[j + 1, j]
+    if a != 0.0:
+        for r in range(N):
+            Z[j + 1, r] += a * K[j, r]
+
+
+@nb.njit(cache=True, _nrt=False, inline="always")
+def scatter_stage(h, A, b, e, K, j, s, Z, z_new, err, err2, two_estimates, N):
+    """Add stage K_j to the arguments of stages j + 2 .. s - 1, to z_new (weight b_j) and to the
+    error estimate(s) (e_j; a second estimate from e[s + 1 + j])."""
+    for i in range(j + 2, s):
+        a = h * A[i, j]
+        if a != 0.0:
+            for r in range(N):
+                Z[i, r] += a * K[j, r]
+    bj = h * b[j]
+    ej = h * e[j]
+    for r in range(N):
+        z_new[r] += bj * K[j, r]
+        err[r] += ej * K[j, r]
+    if two_estimates:
+        ej = h * e[s + 1 + j]
+        if ej != 0.0:
+            for r in range(N):
+                err2[r] += ej * K[j, r]
+
+
+@nb.njit(cache=True, _nrt=False, inline="always")
+def end_step(h, e, K, s, err, err2, two_estimates, N):
+    """The error estimates' term in K_s = F(z_new) (the FSAL stage)."""
+    es = h * e[s]
+    for r in range(N):
+        err[r] += es * K[s, r]
+    if two_estimates:
+        es = h * e[2 * s + 1]
+        for r in range(N):
+            err2[r] += es * K[s, r]
 
 
 @nb.njit(cache=True, _nrt=False)
-def erk_step(sid, p, z, h, A, b, e, n, m, need_div, K, z_new, z_tmp, err, err2, J, stats_rhs_jac):
+def erk_step(sid, p, z, h, A, b, e, n, m, need_div, K, z_new, Z, err, J, stats_rhs_jac):
     """One step; err = h sum_j e_j K_j, and for a tableau with two estimates (e of size
-    2 (s + 1), DOP853) err2 the second one, h sum_j e_{s+1+j} K_j."""
+    2 (s + 1), DOP853) Z[0] the second one, h sum_j e_{s+1+j} K_j. Z[1..s-1] hold the stage
+    arguments (Z[s - 1] that of the last stage, which the stiffness switch reads)."""
     s = b.size
     # The divergence integral (the last component) is carried only where it is needed: the
     # state alone (m = 0, no divergence) sums n components, not n + 1 (a fifth of the stage
     # arithmetic of a four-dimensional state).
     N = z.size if (m > 0 or need_div) else z.size - 1
+    two = e.size > s + 1
+    err2 = Z[0]
     n_jac = 0
-    for i in range(1, s):
-        _combine(z, h, A, i, K, i, z_tmp, N)
-        n_jac += extended_rhs(sid, p, z_tmp, n, m, need_div, K[i], J)
-    step_solution(z, h, b, K, s, N, z_new)
+    begin_step(z, s, N, Z, z_new, err, err2, two)
+    for j in range(s):
+        if j + 1 < s:
+            stage_argument(h, A, K, j, Z, N)
+            n_jac += extended_rhs(sid, p, Z[j + 1], n, m, need_div, K[j + 1], J)
+        scatter_stage(h, A, b, e, K, j, s, Z, z_new, err, err2, two, N)
     n_jac += extended_rhs(sid, p, z_new, n, m, need_div, K[s], J)
-    step_error(h, e, K, s, N, err, err2)
+    end_step(h, e, K, s, err, err2, two, N)
     stats_rhs_jac[0] += s
     stats_rhs_jac[1] += n_jac
 

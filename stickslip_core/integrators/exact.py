@@ -75,7 +75,7 @@ from . import layout as L
 from .control import error_norm, pi_factor
 from .dense import dense_component, dense_state
 from .driver import _EPS_T, _H_TINY, _locate, _sections, orthonormalise, start_status
-from .erk import _combine, step_error, step_solution
+from .erk import begin_step, end_step, scatter_stage, stage_argument
 from .tableaus import DP5
 from .variational import tangent_rhs
 
@@ -101,17 +101,20 @@ def _mode_rhs(p, mode, z, n, m, out, J):
 
 
 @nb.njit(cache=True, _nrt=False)
-def _mode_step(p, mode, z, h, A, b, e, n, m, K, z_new, z_tmp, err, J):
+def _mode_step(p, mode, z, h, A, b, e, n, m, K, z_new, Z, err, J):
     """One explicit RK step of the mode's field, with ``erk.erk_step``'s conventions and its
-    sums (K[0] = F(z) on entry; K[s] = F(z_new), J = J(z_new), err = h sum e_j K_j on exit)."""
+    sums (K[0] = F(z) on entry; K[s] = F(z_new), J = J(z_new), err = h sum e_j K_j on exit;
+    Z[1..s-1] the stage arguments)."""
     s = b.size
     N = z.size
-    for i in range(1, s):
-        _combine(z, h, A, i, K, i, z_tmp, N)
-        _mode_rhs(p, mode, z_tmp, n, m, K[i], J)
-    step_solution(z, h, b, K, s, N, z_new)
+    begin_step(z, s, N, Z, z_new, err, err, False)
+    for j in range(s):
+        if j + 1 < s:
+            stage_argument(h, A, K, j, Z, N)
+            _mode_rhs(p, mode, Z[j + 1], n, m, K[j + 1], J)
+        scatter_stage(h, A, b, e, K, j, s, Z, z_new, err, err, False, N)
     _mode_rhs(p, mode, z_new, n, m, K[s], J)
-    step_error(h, e, K, s, N, err, err)
+    end_step(h, e, K, s, err, err, False, N)
 
 
 # ----------------------------------------------------------------------------- event functions
@@ -373,7 +376,7 @@ def _advance(A, b, e, P, q, p, cfg, icfg, z, t0, t1, accumulate, acc, poinc, sta
     K = np.zeros((s + 2, N))           # row s + 1: slope at a cut point (sections of a cut step)
     Psub = np.zeros((s + 2, P.shape[1]))
     z_new = np.empty(N)
-    z_tmp = np.empty(N)
+    Z = np.empty((b.size, N))     # stage arguments of ``_mode_step``
     z_ev = np.empty(N)
     err = np.empty(N)
     J = np.zeros((n, n))
@@ -383,12 +386,12 @@ def _advance(A, b, e, P, q, p, cfg, icfg, z, t0, t1, accumulate, acc, poinc, sta
     hit = np.zeros(sx.N_CONTACTS, dtype=np.bool_)
     th_c = np.empty(sx.N_CONTACTS)
     return _loop(A, b, e, P, q, p, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats, cstate,
-                 K, Psub, z_new, z_tmp, z_ev, err, J, xw, f, mode, hit, th_c)
+                 K, Psub, z_new, Z, z_ev, err, J, xw, f, mode, hit, th_c)
 
 
 @nb.njit(cache=True, _nrt=False)
 def _loop(A, b, e, P, q, p, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats, cstate,
-          K, Psub, z_new, z_tmp, z_ev, err, J, xw, f, mode, hit, th_c):
+          K, Psub, z_new, Z, z_ev, err, J, xw, f, mode, hit, th_c):
     """The event-driven loop on the work arrays of ``_advance``, compiled without reference
     counting as ``driver._advance`` is (everything it calls too)."""
     n = _N_STATE
@@ -468,7 +471,7 @@ def _loop(A, b, e, P, q, p, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats,
             break
         n_ctl = n * (1 + live) if tan_err else n
 
-        _mode_step(p, mode, z, h_try, A, b, e, n, m, K, z_new, z_tmp, err, J)
+        _mode_step(p, mode, z, h_try, A, b, e, n, m, K, z_new, Z, err, J)
         n_rhs += s
         stats[L.N_STEPS] += 1
 

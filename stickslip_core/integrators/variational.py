@@ -11,7 +11,11 @@ compiled without reference counting (``_nrt=False``), so a row view such as K[i]
 pointer and a shape: the stages are evaluated straight into the rows of K. (With reference
 counting every view was an atomic increment and decrement, 28% of a DP5 step on the stick-slip
 model, measured with perf; evaluating into a scratch vector and copying it into K, the
-workaround of that time, cost 8-18% of a step once the counting was gone.)
+workaround of that time, cost 8-18% of a step once the counting was gone.) The two functions
+here are inlined into the step kernels (numba's ``inline="always"``), as the stage sums of
+``erk`` are: together with ``control``'s they took 7-15% off a DP5 step on the stick-slip model
+(A/B in alternating processes). The systems' kernels are not: inlined, the dispatch over every
+system at every call site doubled the first compilation (29 -> 57 s) for another 5-10%.
 """
 import numba as nb
 
@@ -23,7 +27,7 @@ def extended_size(n, m):
     return n * (1 + m) + 1
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, _nrt=False, inline="always")
 def tangent_rhs(J, z, n, m, out):
     """out[v_k] = J v_k for every tangent vector; J is the Jacobian at z's state."""
     for k in range(m):
@@ -35,7 +39,7 @@ def tangent_rhs(J, z, n, m, out):
             out[base + i] = acc
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, _nrt=False, inline="always")
 def extended_rhs(sid, p, z, n, m, need_div, out, J):
     """out = F(z). Returns 1 if the Jacobian was evaluated (then J holds J(x)), else 0."""
     last = out.size - 1
