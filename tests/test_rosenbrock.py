@@ -784,3 +784,18 @@ def test_switch_keeps_the_symmetric_saddle_cycle():
     assert run.stats["n_decompositions"] > 0
     assert run.x_final[0] == run.x_final[2] and run.x_final[1] == run.x_final[3]
     assert exponents_from_run(run).values[0] > 0.05
+
+
+def test_tangent_tolerance_factor_loosens_the_tangent_control_alone():
+    """``tangent_tol_factor`` scales the tangent vectors' tolerance and nothing else: a run of
+    the state alone is the same to the last bit, and on a sticking cycle (Fig. 7, the switch)
+    the default factor 10 takes fewer steps than factor 1 at a lambda1 within 1e-6 of it
+    (docs/defaults.md: 2e-8 apart over 2000 time units)."""
+    T = 100.0
+    a, b = (_run(FIG7, "switch", 1e-8, T, m=0, tangent_tol_factor=f) for f in (1.0, 10.0))
+    np.testing.assert_array_equal(a.x_final, b.x_final)
+    assert a.stats == b.stats
+    one, ten = (_run(FIG7, "switch", 1e-8, T, tangent_tol_factor=f) for f in (1.0, 10.0))
+    l1, l10 = (exponents_from_run(r).values[0] for r in (one, ten))
+    assert abs(l1 - l10) < 1e-6, (l1, l10)
+    assert ten.stats["n_steps"] < 0.95 * one.stats["n_steps"], (one.stats, ten.stats)

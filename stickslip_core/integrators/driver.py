@@ -170,8 +170,9 @@ SWITCH_AFTER = 3
 @nb.njit(cache=True, _nrt=False)
 def _stiffness_switch(family, h, z_new, y_s, K, s, J, n, to_stiff, to_explicit, cstate):
     """The family of the next step. Explicit: h |lambda| ~ h |F(z_new) - F(y_s)| / |z_new - y_s|
-    from the last two stages, both at t + h (y_s the last stage's argument: DP5's c_6 = c_7 = 1). Rosenbrock: h times the infinity norm of J (an upper bound of its spectral
-    radius; J is the Jacobian at z_new or z). Counts consecutive calls in cstate."""
+    from the last two stages, both at t + h (y_s the last stage's argument: DP5's c_6 = c_7 =
+    1). Rosenbrock: h times the infinity norm of J (an upper bound of its spectral radius; J is
+    the Jacobian at z_new or z). Counts consecutive calls in cstate."""
     if family == L.FAMILY_ERK:
         num = 0.0
         den = 0.0
@@ -268,7 +269,8 @@ def advance_switching(sid, p, A, b, c, e, P, q, A2, b2, c2, e2, P2, q2, cfg, icf
     z_tmp = np.empty(N)
     err = np.empty(N)
     J = np.zeros((n, n))
-    W = np.empty((s + 1, N))     # Rosenbrock stage increments; ERK: W[1..s-1] the stage arguments, W[0] a second estimate
+    # Rosenbrock: the stage increments; ERK: W[1..s-1] the stage arguments, W[0] a second estimate
+    W = np.empty((s + 1, N))
     LU = np.empty((n, n))
     piv = np.empty(n, dtype=np.int64)
     Hs = np.empty((n + max(m, 1), n, n))   # Rosenbrock second-derivative work
