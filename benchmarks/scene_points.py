@@ -8,7 +8,8 @@ condition, the default settings (rtol 1e-8, atol 1e-10, h_max 0.1, tangent vecto
 error control) and exponents = 1, transient 500, time 2000 (no early stop), by ``auto`` and,
 side by side, by ``dp5`` and ``rodas5p`` (``--methods``, each stopped after ``--max-wall``
 seconds, status ``max_wall``): so the table also shows where the automatic choice is not the
-cheaper of the two. ``--rtols 1e-8,1e-7`` runs each method at each tolerance (atol = rtol / 100)
+cheaper of the two. ``--repeats`` runs each point that many times and keeps the median CPU time
+(the machine's timings scatter by 10-30% between runs). ``--rtols 1e-8,1e-7`` runs each method at each tolerance (atol = rtol / 100)
 and compares every looser one with the first: lambda1 on the regular points (integration error),
 on the chaotic ones in units of their standard error (sampling), regimes, periods and CPU time.
 
@@ -83,6 +84,7 @@ def main(argv=None):
     ap.add_argument("--methods", default="auto,dp5,rodas5p")
     ap.add_argument("--rtols", default="", help="comma-separated rtols, atol = rtol / 100 (default: the scene's "
                     "settings); with more than one, the summary compares each with the first (the tightest first)")
+    ap.add_argument("--repeats", type=int, default=1, help="runs per point and method; the median CPU time is kept")
     ap.add_argument("--transient", type=float, default=500.0)
     ap.add_argument("--time", type=float, default=2000.0)
     ap.add_argument("--out", default=str(Path(__file__).parent / "out" / "scene_points.csv"))
@@ -107,9 +109,13 @@ def main(argv=None):
                     s = replace(scene.settings, method=meth, exponents=1, transient=args.transient, time=args.time,
                                 target_stderr=0.0, stop_when_periodic=False,
                                 max_wall=0.0 if meth == "auto" else args.max_wall, **tol)
-                    c0, w0 = time.process_time(), time.perf_counter()
-                    res = compute_point(scene.system, pt.params, scene.x0, s)
-                    cpu, wall = time.process_time() - c0, time.perf_counter() - w0
+                    cpus, walls = [], []
+                    for _ in range(args.repeats):
+                        c0, w0 = time.process_time(), time.perf_counter()
+                        res = compute_point(scene.system, pt.params, scene.x0, s)
+                        cpus.append(time.process_time() - c0)
+                        walls.append(time.perf_counter() - w0)
+                    cpu, wall = statistics.median(cpus), statistics.median(walls)
                     rows.append(dict(scene=name, point=label, method=meth, rtol=s.rtol, atol=s.atol,
                                      method_used=res.method, cpu_s=cpu, wall_s=wall, n_steps=res.stats["n_steps"],
                                      status=res.status, regime=res.regime, lambda1=float(res.exponents[0]),
