@@ -7,6 +7,7 @@ Segments make three things cheap: the running history and the batch-means error 
 exponents, stopping once lambda1's standard error reaches a target or once the orbit is
 found periodic, and a wall-clock limit per point.
 """
+import functools
 import time as _time
 from dataclasses import dataclass, field
 
@@ -102,10 +103,17 @@ def stiffness_ratio(system, params):
 
 def initial_frame(n, m):
     """m orthonormal start vectors: a fixed pseudo-random frame (not the coordinate axes, which
-    can lie in invariant subspaces), the same in every process so results are reproducible."""
+    can lie in invariant subspaces), the same in every process so results are reproducible.
+    A fresh copy of the cached frame (its QR was a sixth of a point's fixed cost)."""
+    return _frame(n)[:, :m].copy()
+
+
+@functools.lru_cache(maxsize=None)
+def _frame(n):
     rng = np.random.default_rng(20031001)
     q, _ = np.linalg.qr(rng.standard_normal((n, n)))
-    return q[:, :m]
+    q.setflags(write=False)
+    return q
 
 
 class Stepper:

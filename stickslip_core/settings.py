@@ -3,7 +3,7 @@
 One validated dataclass shared by the CLI, scenes and the sweep; every check names the field.
 """
 import math
-from dataclasses import asdict, dataclass, fields, replace
+from dataclasses import dataclass, fields, replace
 
 from .errors import InputError
 
@@ -67,7 +67,9 @@ class Settings:
         return self
 
     def to_dict(self):
-        return asdict(self)
+        # every field is a scalar or a string: a shallow dict is what asdict gave, at a sixth of
+        # its cost (asdict deep-copies field by field; it was a sixth of a point's fixed cost)
+        return {f.name: getattr(self, f.name) for f in fields(self)}
 
     @classmethod
     def from_dict(cls, d, field_prefix="settings"):
