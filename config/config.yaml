@@ -1,6 +1,6 @@
 # The default laptop run (`make run`, or `snakemake --cores 2`): the bifurcation diagrams of
 # Figs. 28, 12(a) and 12(b) and a 2-D chaos map of their family over xi2 x gamma, at eps = 1e3.
-# About 4-5 minutes on 2 free cores (measured: config/README.md, "The default run"); figures in
+# About 3-4 minutes on 2 free cores (measured: config/README.md, "The default run"); figures in
 # results/NAME/figures/.
 # The scene files hold the paper's resolution; the grids here are coarser, for a laptop.
 # config/README.md describes every key; config/paper.yaml is the full-resolution run.
