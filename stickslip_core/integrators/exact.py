@@ -91,9 +91,12 @@ _N_STATE = 4
 _KIND_SLIP, _KIND_STICK = 0, 1
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, _nrt=False, inline="always")
 def _mode_rhs(p, mode, z, n, m, out, J):
-    """out = F_mode(z) for the extended state; J = J_mode(x) on exit."""
+    """out = F_mode(z) for the extended state; J = J_mode(x) on exit. Inlined into the step and
+    the loop, as are the model's rhs, jac, holding_force and slip_acceleration: a quarter off
+    an exact step (Figs. 7 and 17, one tangent vector, in one process against the calls: 0.77,
+    0.76x), for a first compilation of 35 s instead of 17 s."""
     sx.rhs(z[:n], p, mode, out[:n])
     tr = sx.jac(z[:n], p, mode, J)
     tangent_rhs(J, z, n, m, out)

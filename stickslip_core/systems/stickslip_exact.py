@@ -56,7 +56,7 @@ def inertia(i, p):
     return p[XI1] if i == 0 else p[XI2]
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, _nrt=False, inline="always")
 def holding_force(i, x, p):
     """F_i(x): all forces on mass i except friction (the friction force needed to hold it)."""
     k = 1.0 + p[BETA1]
@@ -92,7 +92,7 @@ def branch_law(u, gamma):
     return -4.0 * gu, -4.0 * gamma
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, _nrt=False, inline="always")
 def slip_acceleration(i, x, p, sigma):
     """y_i'' on the slip branch sigma (+1 or -1) at x: (F_i - limit sigma phi(sigma w)) / xi_i."""
     w = x[velocity_index(i)] - p[V0]
@@ -100,7 +100,7 @@ def slip_acceleration(i, x, p, sigma):
     return (holding_force(i, x, p) - static_limit(i, p) * sigma * phi) / inertia(i, p)
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, _nrt=False, inline="always")
 def rhs(x, p, mode, out):
     """out = f_mode(x): the smooth vector field of the mode (mode[i] = STICK, +1 or -1)."""
     out[0] = x[1]
@@ -109,7 +109,7 @@ def rhs(x, p, mode, out):
     out[3] = 0.0 if mode[1] == STICK else slip_acceleration(1, x, p, float(mode[1]))
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, _nrt=False, inline="always")
 def jac(x, p, mode, J):
     """J = d f_mode / dx, analytic. A stuck contact's velocity row is zero. Returns tr J."""
     k = 1.0 + p[BETA1]
