@@ -168,7 +168,7 @@ SWITCH_AFTER = 3
 
 
 @nb.njit(cache=True, _nrt=False)
-def _stiffness_switch(family, h, z_new, y_s, K, s, J, n, to_stiff, to_explicit, cstate):
+def _stiffness_switch(family, h, z_new, y_s, K, s, J, n, cstate):
     """The family of the next step. Explicit: h |lambda| ~ h |F(z_new) - F(y_s)| / |z_new - y_s|
     from the last two stages, both at t + h (y_s the last stage's argument: DP5's c_6 = c_7 =
     1). Rosenbrock: h times the infinity norm of J (an upper bound of its spectral radius; J is
@@ -181,7 +181,7 @@ def _stiffness_switch(family, h, z_new, y_s, K, s, J, n, to_stiff, to_explicit, 
             num += d * d
             d = z_new[r] - y_s[r]
             den += d * d
-        want = den > 0.0 and h * math.sqrt(num / den) > to_stiff
+        want = den > 0.0 and h * math.sqrt(num / den) > TO_STIFF
     else:
         rho = 0.0
         for i in range(n):
@@ -189,7 +189,7 @@ def _stiffness_switch(family, h, z_new, y_s, K, s, J, n, to_stiff, to_explicit, 
             for j in range(n):
                 row += abs(J[i, j])
             rho = max(rho, row)
-        want = h * rho < to_explicit
+        want = h * rho < TO_EXPLICIT
     if not want:
         cstate[L.C_SWITCH_COUNT] = 0.0
         return family
@@ -303,8 +303,6 @@ def _advance(sid, p, A, b, c, e, P, q, A2, b2, c2, e2, P2, q2, cfg, icfg, z, t0,
     stick_thr = cfg[L.STICK_THRESHOLD]
     escape = cfg[L.ESCAPE_NORM]
     switching = icfg[L.SWITCHING] != 0
-    to_stiff = cfg[L.SWITCH_TO_STIFF] if cfg[L.SWITCH_TO_STIFF] > 0.0 else TO_STIFF
-    to_explicit = cfg[L.SWITCH_TO_EXPLICIT] if cfg[L.SWITCH_TO_EXPLICIT] > 0.0 else TO_EXPLICIT
     if switching and cstate[L.C_FAMILY] > 0.0:
         family = int(cstate[L.C_FAMILY]) - 1
     s = b.size
@@ -406,7 +404,7 @@ def _advance(sid, p, A, b, c, e, P, q, A2, b2, c2, e2, P2, q2, cfg, icfg, z, t0,
         t = t1 if final else t + h_try
         if switching:
             # W[s - 1]: the explicit step's last stage argument (unused on the Rosenbrock side)
-            family = _stiffness_switch(family, h_try, z_new, W[s - 1], K, s, J, n, to_stiff, to_explicit, cstate)
+            family = _stiffness_switch(family, h_try, z_new, W[s - 1], K, s, J, n, cstate)
         for r in range(N):
             z[r] = z_new[r]
             K[0, r] = K[s, r]

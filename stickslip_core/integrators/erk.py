@@ -26,21 +26,17 @@ from .variational import extended_rhs
 
 
 @nb.njit(cache=True, _nrt=False)
-def _accumulate(h, w, off, K, n_terms, out, N):
-    """out[:N] += h * sum_{j < n_terms} w[off + j] K[j, :N] (skipping zero weights)."""
+def _combine(z, h, coef, row, K, n_terms, out):
+    """out = z + h * sum_{j < n_terms} coef[row, j] K[j] (skipping zero coefficients): a dense
+    output's extra stage argument."""
+    N = z.size
+    for r in range(N):
+        out[r] = z[r]
     for j in range(n_terms):
-        a = h * w[off + j]
+        a = h * coef[row, j]
         if a != 0.0:
             for r in range(N):
                 out[r] += a * K[j, r]
-
-
-@nb.njit(cache=True, _nrt=False)
-def _combine(z, h, coef, row, K, n_terms, out, N):
-    """out[:N] = z[:N] + h * sum_{j < n_terms} coef[row, j] K[j, :N] (skipping zero coefficients)."""
-    for r in range(N):
-        out[r] = z[r]
-    _accumulate(h, coef[row], 0, K, n_terms, out, N)
 
 
 @nb.njit(cache=True, _nrt=False, inline="always")
@@ -132,7 +128,7 @@ def dense_stages(sid, p, z, h, A, s, n_rows, n, m, need_div, K, z_tmp, J_scratch
     pay for them. J_scratch receives their Jacobians, so that the driver's J stays J(z_new)."""
     n_jac = 0
     for i in range(s + 1, n_rows):
-        _combine(z, h, A, i, K, i, z_tmp, z.size)
+        _combine(z, h, A, i, K, i, z_tmp)
         n_jac += extended_rhs(sid, p, z_tmp, n, m, need_div, K[i], J_scratch)
     stats_rhs_jac[0] += n_rows - s - 1
     stats_rhs_jac[1] += n_jac

@@ -2,11 +2,9 @@
 the kernels. Python fills and reads them by these names only, so the two sides cannot drift.
 """
 
-# Float settings, cfg[...]; SWITCH_TO_STIFF, SWITCH_TO_EXPLICIT: the stiffness switch's thresholds
-# (0: the driver's defaults TO_STIFF, TO_EXPLICIT); TANGENT_RTOL: the tangent vectors' rtol in the
-# error norm (0: RTOL)
-(RTOL, ATOL, H_INIT, H_MAX, H_MIN, ESCAPE_NORM, SECTION_VALUE, STICK_THRESHOLD, H_FIXED, SWITCH_TO_STIFF,
- SWITCH_TO_EXPLICIT, TANGENT_RTOL, N_CFG) = range(13)
+# Float settings, cfg[...]; TANGENT_RTOL: the tangent vectors' rtol in the error norm (0: RTOL)
+(RTOL, ATOL, H_INIT, H_MAX, H_MIN, ESCAPE_NORM, SECTION_VALUE, STICK_THRESHOLD, H_FIXED, TANGENT_RTOL,
+ N_CFG) = range(11)
 
 # Integer settings, icfg[...]
 (N_TANGENT, MAX_STEPS, SECTION_INDEX, SECTION_DIRECTION, TANGENT_IN_ERROR, CONTROLLER, FAMILY,
