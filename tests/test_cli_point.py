@@ -55,6 +55,7 @@ def test_escaping_point_is_flagged_fast_without_nan():
     (["--time", "-5"], "settings.time"),
     (["--transient", "-1"], "settings.transient"),
     (["--rtol", "-1e-6"], "settings.rtol"),
+    (["--set", "tangent_tol_factor=nan"], "settings.tangent_tol_factor"),
     (["--atol", "0"], "settings.atol"),
     (["--method", "euler"], "settings.method"),
     (["--exponents", "7"], "settings.exponents"),

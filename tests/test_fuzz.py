@@ -312,7 +312,7 @@ NUMBERS = st.one_of(st.sampled_from(["nan", "inf", "-inf", "1e400", "-1e-6", "0"
                     st.floats(allow_nan=True, allow_infinity=True).map(repr), st.integers(-10 ** 20, 10 ** 20).map(str))
 NAMES = st.sampled_from(["xi1", "xi2", "alpha0", "gamma", "eps", "beta2", "v0", "sigma", "bogus", "", "xi2 "])
 SET_KEYS = st.sampled_from(["max_steps", "max_poincare", "n_history", "n_batches", "max_wall", "h_max", "escape_norm",
-                            "stop_when_periodic", "tangent_in_error", "exponents", "bogus", ""])
+                            "stop_when_periodic", "tangent_in_error", "tangent_tol_factor", "exponents", "bogus", ""])
 POINT_OPTIONS = st.one_of(
     st.tuples(st.just("-p"), st.tuples(NAMES, NUMBERS).map(lambda t: f"{t[0]}={t[1]}")),
     st.tuples(st.just("--system"), st.sampled_from(["stickslip", "lorenz", "stickslip_exact", "nope", ""])),

@@ -115,6 +115,7 @@ ERRORS = [
     (dict(settings={"transient": "long"}), "settings.transient", "number"),
     (dict(settings={"max_poincare": 0}), "settings.max_poincare", ">= 1"),
     (dict(settings={"tangent_in_error": "maybe"}), "settings.tangent_in_error", "boolean"),
+    (dict(settings={"tangent_tol_factor": 0}), "settings.tangent_tol_factor", "> 0"),
     (dict(settings={"exponents": 2}), "settings.exponents", "needs"),
     (dict(settings={"n_history": 15}), "settings.n_history", "multiple of n_batches"),
     (dict(settings={"section": "y3=0:-"}), "settings.section", "y1, y1dot, y2, y2dot"),
