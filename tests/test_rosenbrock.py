@@ -10,7 +10,7 @@ from scipy.integrate import solve_ivp
 from stickslip_core.integrators import METHODS, layout as L, tableau_arrays
 from stickslip_core.integrators.control import error_norm, pi_factor
 from stickslip_core.integrators.driver import advance
-from stickslip_core.integrators.rosenbrock import lu_factor, lu_solve, ros_step
+from stickslip_core.integrators.rosenbrock import apply_inverse, invert, ros_step
 from stickslip_core.integrators.tableaus import ROS34PW2
 from stickslip_core.integrators.variational import extended_rhs
 from stickslip_core.lyapunov import exponents_from_run
@@ -66,7 +66,7 @@ def stability_function(b, z):
 
 def test_ros34pw2_is_stiffly_accurate_and_l_stable():
     np.testing.assert_allclose(TAB.b_sol, (TAB.alpha + TAB.gamma_matrix)[-1], atol=1e-15)
-    np.testing.assert_allclose(np.diag(TAB.gamma_matrix), TAB.gamma, rtol=0)   # one LU per step
+    np.testing.assert_allclose(np.diag(TAB.gamma_matrix), TAB.gamma, rtol=0)   # one iteration matrix per step
     # A-stable: the only pole, 1/gamma, lies in the right half-plane, and |R| <= 1 on the
     # imaginary axis (maximum principle); L-stable: R(-inf) = 0.
     y = np.concatenate([-np.logspace(-3, 8, 400), np.logspace(-3, 8, 400)])
@@ -122,31 +122,34 @@ def test_packed_arrays_are_the_published_method():
         np.testing.assert_allclose(err, y1 - yhat, rtol=1e-10, atol=1e-13)   # y1 - yhat cancels digits
 
 
-def test_lu_with_partial_pivoting_solves_like_numpy():
+def test_gauss_jordan_inverse_solves_like_numpy():
+    """The inverse with partial pivoting (a zero leading pivot needs the row swap) applied to a
+    block at an offset solves like numpy and leaves the rest alone; a singular matrix is refused."""
     rng = np.random.default_rng(2)
-    for M in (rng.normal(size=(4, 4)), np.array([[0.0, 1, 2], [1, 0, 3], [4, -3, 8.0]])):
+    for M in (rng.normal(size=(4, 4)), np.array([[0.0, 1, 2], [1, 0, 3], [4, -3, 8.0]]),
+              np.diag([1e-8, 1.0, 1e8]) @ rng.normal(size=(3, 3))):
         n = M.shape[0]
-        LU = M.copy()
-        piv = np.zeros(n, dtype=np.int64)
-        assert lu_factor(LU, n, piv)
+        Minv = np.zeros((n, n))
+        assert invert(M.copy(), n, Minv)
         x = rng.normal(size=n + 2)
         rhs = x.copy()
-        lu_solve(LU, n, piv, x, 2)      # solves the block at offset 2
+        apply_inverse(Minv, n, x, 2, np.zeros(n))      # solves the block at offset 2
         np.testing.assert_allclose(x[2:], np.linalg.solve(M, rhs[2:]), rtol=1e-12)
         np.testing.assert_array_equal(x[:2], rhs[:2])
-    assert not lu_factor(np.zeros((3, 3)), 3, np.zeros(3, dtype=np.int64))
+    assert not invert(np.zeros((3, 3)), 3, np.zeros((3, 3)))
+    assert not invert(np.array([[1.0, 2.0], [2.0, 4.0]]), 2, np.zeros((2, 2)))
 
 
 def _kernel_arrays(n, m):
     N = n * (1 + m) + 1
     return dict(K=np.zeros((S + 1, N)), W=np.zeros((S + 1, N)), z_new=np.zeros(N), z_tmp=np.zeros(N),
-                err=np.zeros(N), J=np.zeros((n, n)), LU=np.zeros((n, n)), piv=np.zeros(n, dtype=np.int64),
+                err=np.zeros(N), J=np.zeros((n, n)), Minv=np.zeros((n, n)), Mw=np.zeros((n + 1, n)),
                 Hs=np.zeros((n + max(m, 1), n, n)), counts=np.zeros(2, dtype=np.int64))
 
 
 def _kernel_step(sid, p, z, h, n, m, need_div, w):
     ros_step(sid, p, z, h, A_PACK, B_PACK, C_PACK, E_PACK, n, m, need_div, w["K"], w["W"], w["z_new"],
-             w["z_tmp"], w["err"], w["J"], w["LU"], w["piv"], w["Hs"], w["counts"])
+             w["z_tmp"], w["err"], w["J"], w["Minv"], w["Mw"], w["Hs"], w["counts"])
 
 
 def test_kernel_is_the_reference_step_with_the_filtered_error():
@@ -595,13 +598,13 @@ def _rodas_fixed_steps(system, z0, T, nsteps, m, c_packed=C5):
     n = sy.dim
     N = z0.size
     w = dict(K=np.zeros((S5 + 1, N)), W=np.zeros((S5 + 1, N)), z_new=np.zeros(N), z_tmp=np.zeros(N),
-             err=np.zeros(N), J=np.zeros((n, n)), LU=np.zeros((n, n)), piv=np.zeros(n, dtype=np.int64),
+             err=np.zeros(N), J=np.zeros((n, n)), Minv=np.zeros((n, n)), Mw=np.zeros((n + 1, n)),
              Hs=np.zeros((n + max(m, 1), n, n)), counts=np.zeros(2, dtype=np.int64))
     z = z0.copy()
     extended_rhs(sy.sid, p, z, n, m, True, w["K"][0], w["J"])
     for _ in range(nsteps):
         ros_step(sy.sid, p, z, T / nsteps, A5, B5, c_packed, E5, n, m, True, w["K"], w["W"], w["z_new"],
-                 w["z_tmp"], w["err"], w["J"], w["LU"], w["piv"], w["Hs"], w["counts"])
+                 w["z_tmp"], w["err"], w["J"], w["Minv"], w["Mw"], w["Hs"], w["counts"])
         z[:] = w["z_new"]
         w["K"][0] = w["K"][S5]
     return z

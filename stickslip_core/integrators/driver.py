@@ -25,7 +25,7 @@ from . import layout as L
 from .control import combined_norm, error_norm, paper_factor, pi_factor
 from .dense import dense_component, dense_state
 from .erk import dense_stages, erk_step
-from .rosenbrock import ros_step
+from .rosenbrock import dense_rows, ros_step
 from .variational import extended_rhs, tangent_rhs
 
 _EPS_T = 4.0 * 2.220446049250313e-16
@@ -271,18 +271,18 @@ def advance_switching(sid, p, A, b, c, e, P, q, A2, b2, c2, e2, P2, q2, cfg, icf
     J = np.zeros((n, n))
     # Rosenbrock: the stage increments; ERK: W[1..s-1] the stage arguments, W[0] a second estimate
     W = np.empty((s + 1, N))
-    LU = np.empty((n, n))
-    piv = np.empty(n, dtype=np.int64)
+    Minv = np.empty((n, n))                # Rosenbrock: the inverse iteration matrix
+    Mw = np.empty((n + 1, n))              # and the matrix it inverts, a solve's scratch
     Hs = np.empty((n + max(m, 1), n, n))   # Rosenbrock second-derivative work
     w = np.empty(2)
     counts = np.zeros(2, dtype=np.int64)  # rhs, jac evaluations in this call
     return _advance(sid, p, A, b, c, e, P, q, A2, b2, c2, e2, P2, q2, cfg, icfg, z, t0, t1, accumulate, acc,
-                    poinc, stats, cstate, K, z_new, z_tmp, err, J, W, LU, piv, Hs, w, counts)
+                    poinc, stats, cstate, K, z_new, z_tmp, err, J, W, Minv, Mw, Hs, w, counts)
 
 
 @nb.njit(cache=True, _nrt=False)
 def _advance(sid, p, A, b, c, e, P, q, A2, b2, c2, e2, P2, q2, cfg, icfg, z, t0, t1, accumulate, acc, poinc,
-             stats, cstate, K, z_new, z_tmp, err, J, W, LU, piv, Hs, w, counts):
+             stats, cstate, K, z_new, z_tmp, err, J, W, Minv, Mw, Hs, w, counts):
     """The loop of ``advance`` on the work arrays it allocated. Compiled without numba's
     reference counting (``_nrt=False``), as is everything it calls: it allocates nothing, and
     the atomic increments and decrements of the arrays' reference counts at every call and view
@@ -353,7 +353,7 @@ def _advance(sid, p, A, b, c, e, P, q, A2, b2, c2, e2, P2, q2, cfg, icfg, z, t0,
             s = b2.size
             Ps = P2
             qs = q2
-            ros_step(sid, p, z, h_try, A2, b2, c2, e2, n, m, need_div, K, W, z_new, z_tmp, err, J, LU, piv, Hs,
+            ros_step(sid, p, z, h_try, A2, b2, c2, e2, n, m, need_div, K, W, z_new, z_tmp, err, J, Minv, Mw, Hs,
                      counts)
             stats[L.N_DECOMP] += 1
         stats[L.N_STEPS] += 1
@@ -392,8 +392,11 @@ def _advance(sid, p, A, b, c, e, P, q, A2, b2, c2, e2, P2, q2, cfg, icfg, z, t0,
         last_nonfinite = False
 
         if sec_k >= 0 and accumulate:
-            if Ps.shape[0] > s + 1 and section_may_cross(sec_k, sec_c, z, z_new, K, s):
-                dense_stages(sid, p, z, h_try, A, s, Ps.shape[0], n, m, need_div, K, z_tmp, LU, counts)
+            if section_may_cross(sec_k, sec_c, z, z_new, K, s):
+                if family != L.FAMILY_ERK:
+                    dense_rows(A2, s, n, h_try, z, z_new, W, K)
+                elif Ps.shape[0] > s + 1:
+                    dense_stages(sid, p, z, h_try, A, s, Ps.shape[0], n, m, need_div, K, z_tmp, Minv, counts)
             _sections(sec_k, sec_c, sec_dir, t, h_try, z, z_new, K, s, Ps, n, poinc, stats)
         if accumulate:
             nc = sysk.slip_velocities(sid, z_new, p, w)

@@ -27,7 +27,7 @@ and T is one of two matrices, chosen by the tableau (``c[s + 1]``):
 * Rosenbrock methods (Rodas5P): the exact extended Jacobian at z, without which they lose
   their order (for the tangent vectors and tau; the state block is exact either way).
 
-Either way every stage needs only one n x n LU of (I/(h gamma) - J(x)): the solve with
+Either way every stage needs only the inverse of one n x n matrix, (I/(h gamma) - J(x)): the solve with
 (I/(h gamma) - T) is a block forward substitution, the state block first, then each tangent
 block with its right-hand side augmented by H(v_k) w_x, then tau = h gamma (r_tau + g . w_x).
 The second derivatives are taken once per step at z's state (``second_derivatives``: the
@@ -42,13 +42,12 @@ Conventions shared with ``erk_step``: on entry K[0] = F(z), and J may be stale (
 rejected step it belongs to the rejected trial point), so J(x) is re-evaluated here; on exit
 z_new is the proposed solution, err the embedded error estimate (same layout as z), K[s] =
 F(z_new) and J = J(x_new) when F needs the Jacobian (m > 0 or the divergence), W[i] = u_i
-(W[s] is scratch), Hs (n + max(m, 1), n, n) the second-derivative work of
-``second_derivatives``; counts[0] += RHS evaluations, counts[1] += Jacobian evaluations
-(second-derivative evaluations are not counted). K[1..s-1] hold the stage derivatives F(stage i), except
-for a method with its own dense output (``tableaus.RosenbrockTableau``, q rows H): there the
-step leaves (z_new - z)/h in K[1] and D_r/h = sum_j H_rj u_j / h in K[1 + r], which the
-tableau's P turns into its continuous extension in ``dense.dense_component``. K[s] is scratch
-during the stages (g) until F(z_new) is stored there.
+(W[s] is scratch), Minv (n, n) the inverse of the iteration matrix (``invert``), Mw (n + 1,
+n) scratch, Hs (n + max(m, 1), n, n) the second-derivative work of ``second_derivatives``;
+counts[0] += RHS evaluations, counts[1] += Jacobian evaluations (second-derivative
+evaluations are not counted). K[1..s-1] hold the stage derivatives F(stage i), until
+``dense_rows`` turns the u_i into the rows of the continuous extension where it is needed.
+K[s] is scratch during the stages (g) until F(z_new) is stored there.
 On a singular iteration matrix z_new is set to nan, which the driver rejects (step / 10).
 """
 import math
@@ -60,12 +59,19 @@ from .variational import extended_rhs
 
 
 @nb.njit(cache=True, _nrt=False)
-def lu_factor(M, n, piv):
-    """In-place LU factorisation with partial pivoting (Golub & Van Loan 2013, Alg. 3.4.1):
-    on exit M holds L (unit lower, below the diagonal) and U with its diagonal stored as
-    reciprocals (``lu_solve`` multiplies: a step makes 2 (1 + m) s solves, whose chained
-    divisions cost more than the rest of the substitution), piv[k] the row swapped with
-    row k. Returns False if a pivot is zero or not finite."""
+def invert(M, n, Minv):
+    """Minv = M^-1 by Gauss-Jordan elimination with partial pivoting (M is overwritten; Higham
+    2002, Accuracy and Stability of Numerical Algorithms, 14.4: forward stable, with a forward
+    error of the order of the LU solve's). Returns False if a pivot is zero or not finite.
+
+    Why the inverse rather than LU factors: a step makes 2 (1 + m) s solves with one matrix, and
+    for the n = 2..4 of the systems here a solve by substitution is a chain of dependent
+    multiply-adds (and pivot swaps), where the product Minv x has n independent rows: 37 -> 19
+    ns per solve for n = 4, a tenth of a Rodas5P step."""
+    for i in range(n):
+        for j in range(n):
+            Minv[i, j] = 0.0
+        Minv[i, i] = 1.0
     for k in range(n):
         p = k
         big = abs(M[k, k])
@@ -74,7 +80,6 @@ def lu_factor(M, n, piv):
             if a > big:
                 big = a
                 p = i
-        piv[k] = p
         if not (big > 0.0 and math.isfinite(big)):
             return False
         if p != k:
@@ -82,37 +87,35 @@ def lu_factor(M, n, piv):
                 tmp = M[k, j]
                 M[k, j] = M[p, j]
                 M[p, j] = tmp
+                tmp = Minv[k, j]
+                Minv[k, j] = Minv[p, j]
+                Minv[p, j] = tmp
         inv = 1.0 / M[k, k]
-        for i in range(k + 1, n):
-            l = M[i, k] * inv
-            M[i, k] = l
-            if l != 0.0:
-                for j in range(k + 1, n):
-                    M[i, j] -= l * M[k, j]
-    for k in range(n):
-        M[k, k] = 1.0 / M[k, k]
+        for j in range(k + 1, n):
+            M[k, j] *= inv
+        for j in range(n):
+            Minv[k, j] *= inv
+        for i in range(n):
+            if i != k:
+                l = M[i, k]
+                if l != 0.0:
+                    for j in range(k + 1, n):
+                        M[i, j] -= l * M[k, j]
+                    for j in range(n):
+                        Minv[i, j] -= l * Minv[k, j]
     return True
 
 
-@nb.njit(cache=True, _nrt=False)
-def lu_solve(LU, n, piv, x, off):
-    """Solve (LU) y = x[off:off+n] in place with the factors of ``lu_factor``."""
-    for k in range(n):
-        p = piv[k]
-        if p != k:
-            tmp = x[off + k]
-            x[off + k] = x[off + p]
-            x[off + p] = tmp
-    for i in range(1, n):
-        acc = x[off + i]
-        for j in range(i):
-            acc -= LU[i, j] * x[off + j]
-        x[off + i] = acc
-    for i in range(n - 1, -1, -1):
-        acc = x[off + i]
-        for j in range(i + 1, n):
-            acc -= LU[i, j] * x[off + j]
-        x[off + i] = acc * LU[i, i]
+@nb.njit(cache=True, _nrt=False, inline="always")
+def apply_inverse(Minv, n, x, off, tmp):
+    """x[off:off+n] = Minv x[off:off+n] (tmp: n-vector scratch)."""
+    for i in range(n):
+        acc = 0.0
+        for j in range(n):
+            acc += Minv[i, j] * x[off + j]
+        tmp[i] = acc
+    for i in range(n):
+        x[off + i] = tmp[i]
 
 
 @nb.njit(cache=True, _nrt=False)
@@ -178,7 +181,7 @@ def second_derivatives(sid, z, p, n, m, need_div, Hs, g, u, v, out):
 
 
 @nb.njit(cache=True, _nrt=False)
-def coupled_solve(n, m, exact, need_div, LU, piv, x, hg, g, Hs):
+def coupled_solve(n, m, exact, need_div, Minv, tmp, x, hg, g, Hs):
     """The tangent and tau blocks of (I/(h gamma) - T) w = x, in place, once the state block
     x[:n] holds w_x: with the exact extended Jacobian each tangent right-hand side gains
     H(v_k) w_x (the matrices of ``second_derivatives``) and tau = h gamma (x_tau + g . w_x);
@@ -192,7 +195,7 @@ def coupled_solve(n, m, exact, need_div, LU, piv, x, hg, g, Hs):
                 for l in range(n):
                     acc += Hs[n + k, r, l] * x[l]
                 x[base + r] += acc
-        lu_solve(LU, n, piv, x, base)
+        apply_inverse(Minv, n, x, base, tmp)
     acc = x[last]
     if exact and need_div:
         for r in range(n):
@@ -201,29 +204,32 @@ def coupled_solve(n, m, exact, need_div, LU, piv, x, hg, g, Hs):
 
 
 @nb.njit(cache=True, _nrt=False)
-def ros_step(sid, p, z, h, A, b, c, e, n, m, need_div, K, W, z_new, z_tmp, err, J, LU, piv, Hs, counts):
+def ros_step(sid, p, z, h, A, b, c, e, n, m, need_div, K, W, z_new, z_tmp, err, J, Minv, Mw, Hs, counts):
     """One Rosenbrock(-W) step of size h from z; see the module docstring for the arrays.
 
     A: (2s + q) x s, rows 0..s-1 the stage coefficients a_ij, rows s..2s-1 the coupling c_ij,
-    rows 2s.. the q dense-output rows H; b: (s,) solution weights m_i; c: (s + 3,), c[s] =
+    rows 2s.. the q dense-output rows H; b: (s,) solution weights m_i; c: (2s + 4,), c[s] =
     gamma, c[s + 1] = 1 for the exact extended Jacobian (0: block-diagonal W), c[s + 2] = 1
-    to filter the error estimate; e: (s + 1,) error weights."""
+    to filter the error estimate, c[s + 3 + i] = 1 where stage i's argument (i = s: the
+    solution) is stage i - 1's plus u_{i-1} (``RosenbrockTableau.increments``); e: (s + 1,)
+    error weights."""
     s = b.size
     N = z.size
     gam = c[s]
     exact = c[s + 1] != 0.0
     filtered = c[s + 2] != 0.0
-    n_dense = A.shape[0] - 2 * s
     hg = h * gam
     inv_h = 1.0 / h
     # The iteration matrix from the Jacobian at z's state (J on entry may be stale).
     sysk.jac(sid, z[:n], p, J)
     counts[1] += 1
+    M = Mw[:n]
+    tmp = Mw[n]
     for i in range(n):
         for j in range(n):
-            LU[i, j] = -J[i, j]
-        LU[i, i] += 1.0 / hg
-    if not lu_factor(LU, n, piv):
+            M[i, j] = -J[i, j]
+        M[i, i] += 1.0 / hg
+    if not invert(M, n, Minv):
         for r in range(N):
             z_new[r] = math.nan
             err[r] = math.inf
@@ -235,17 +241,23 @@ def ros_step(sid, p, z, h, A, b, c, e, n, m, need_div, K, W, z_new, z_tmp, err, 
     g = K[s]
     if exact and (m > 0 or need_div):
         second_derivatives(sid, z, p, n, m, need_div, Hs, g, z_tmp, err, z_new)
+    for r in range(N):
+        z_tmp[r] = z[r]        # stage 0's argument, which an incremental stage 1 would build on
     for i in range(s):
         # Stage sums stage-outer, component-inner (contiguous axpys, zero coefficients skipped),
         # as in ``erk``, and U^-1 diagonal: together 6-8% of a Rodas5P step (2.3 -> 2.15 us, m = 1).
         if i > 0:
-            for r in range(N):
-                z_tmp[r] = z[r]
-            for j in range(i):
-                a = A[i, j]
-                if a != 0.0:
-                    for r in range(N):
-                        z_tmp[r] += a * W[j, r]
+            if c[s + 3 + i] != 0.0:
+                for r in range(N):
+                    z_tmp[r] += W[i - 1, r]
+            else:
+                for r in range(N):
+                    z_tmp[r] = z[r]
+                for j in range(i):
+                    a = A[i, j]
+                    if a != 0.0:
+                        for r in range(N):
+                            z_tmp[r] += a * W[j, r]
             counts[1] += extended_rhs(sid, p, z_tmp, n, m, need_div, K[i], J)
             counts[0] += 1
         for r in range(N):
@@ -255,7 +267,7 @@ def ros_step(sid, p, z, h, A, b, c, e, n, m, need_div, K, W, z_new, z_tmp, err, 
             if a != 0.0:
                 for r in range(N):
                     W[i, r] += a * W[j, r]
-        lu_solve(LU, n, piv, W[i], 0)
+        apply_inverse(Minv, n, W[i], 0, tmp)
         if symmetric:
             # The stage equation is sigma-invariant only if the stage derivative is too.
             for a in range(n):
@@ -269,16 +281,24 @@ def ros_step(sid, p, z, h, A, b, c, e, n, m, need_div, K, W, z_new, z_tmp, err, 
                     mean = 0.5 * (W[i, a] + W[i, sa])
                     W[i, a] = mean
                     W[i, sa] = mean
-        coupled_solve(n, m, exact, need_div, LU, piv, W[i], hg, g, Hs)
+        coupled_solve(n, m, exact, need_div, Minv, tmp, W[i], hg, g, Hs)
+    if c[2 * s + 3] != 0.0:
+        for r in range(N):
+            z_new[r] = z_tmp[r] + W[s - 1, r]
+    else:
+        for r in range(N):
+            z_new[r] = z[r]
+        for j in range(s):
+            bj = b[j]
+            for r in range(N):
+                z_new[r] += bj * W[j, r]
     for r in range(N):
-        z_new[r] = z[r]
         err[r] = 0.0
     for j in range(s):
-        bj = b[j]
         ej = e[j]
-        for r in range(N):
-            z_new[r] += bj * W[j, r]
-            err[r] += ej * W[j, r]
+        if ej != 0.0:
+            for r in range(N):
+                err[r] += ej * W[j, r]
     if filtered:
         # Filtered estimate (I - h gamma T)^-1 err (Shampine 1980; Hairer & Wanner 1996, IV.8,
         # as in RADAU5): ROS34PW2's embedded formula is not L-stable (|R_hat(-inf)| = 0.48), so
@@ -287,19 +307,33 @@ def ros_step(sid, p, z, h, A, b, c, e, n, m, need_div, K, W, z_new, z_tmp, err, 
         # L-stable solution damps those components in the next step. The filter leaves the
         # non-stiff components as they are (factor 1 + O(h gamma |J|)). Rodas5P's embedded
         # solution is stiffly accurate (L-stable) itself and needs no filter.
-        lu_solve(LU, n, piv, err, 0)
-        coupled_solve(n, m, exact, need_div, LU, piv, err, hg, g, Hs)
+        apply_inverse(Minv, n, err, 0, tmp)
+        coupled_solve(n, m, exact, need_div, Minv, tmp, err, hg, g, Hs)
         for r in range(N):
             err[r] /= hg
+    counts[1] += extended_rhs(sid, p, z_new, n, m, need_div, K[s], J)
+    counts[0] += 1
+
+
+@nb.njit(cache=True, _nrt=False)
+def dense_rows(A, s, n, h, z, z_new, W, K):
+    """The rows of a Rosenbrock method's continuous extension (``tableaus.RosenbrockTableau``,
+    q rows H in A[2s:]) after a step, for the state components: K[1] = (z_new - z)/h and
+    K[1 + r] = D_r/h = sum_j H_rj u_j / h (W[j] = u_j), which the tableau's P turns into the
+    interpolant in ``dense.dense_component``. The driver asks for them only where a step may
+    cross the section (``section_may_cross``), the one place the interpolant is read: computed
+    in every step they took a twentieth of a Rodas5P step. K[1..q+1] hold stage derivatives
+    nobody reads after the step; K[0] and K[s] (F(z), F(z_new)) are left alone."""
+    n_dense = A.shape[0] - 2 * s
+    if n_dense == 0:
+        return
+    inv_h = 1.0 / h
     for q in range(n_dense):
         row = 2 * s + q
-        for r in range(N):
+        for r in range(n):
             acc = 0.0
             for j in range(s):
                 acc += A[row, j] * W[j, r]
             K[2 + q, r] = acc * inv_h
-    if n_dense > 0:
-        for r in range(N):
-            K[1, r] = (z_new[r] - z[r]) * inv_h
-    counts[1] += extended_rhs(sid, p, z_new, n, m, need_div, K[s], J)
-    counts[0] += 1
+    for r in range(n):
+        K[1, r] = (z_new[r] - z[r]) * inv_h

@@ -135,7 +135,8 @@ class RosenbrockTableau:
     a = alpha Gamma^-1, C = diag(1/gamma) - Gamma^-1, m = Gamma^-T b. Packed as
     ``A`` = [a; C; H] ((2s + q) x s, H the q rows of the continuous extension, none for
     Hermite), ``b`` = m (s), ``c`` = (stage nodes alpha_i (s), gamma, 1 if the exact Jacobian
-    is needed else 0, 1 if the error estimate is filtered else 0) (s + 3), ``e`` =
+    is needed else 0, 1 if the error estimate is filtered else 0, then the s + 1 flags of
+    ``increments``) (2 s + 4), ``e`` =
     (m - m_hat (s), 0) (s + 1: the slot of f(y1) as in the explicit tableaus), and ``P``.
 
     Dense output: with ``dense`` = H (q x s) the continuous extension is (as in Rodas,
@@ -197,7 +198,23 @@ class RosenbrockTableau:
     @property
     def c(self):
         return np.concatenate([self.alpha.sum(axis=1), [self.gamma, 0.0 if self.w_method else 1.0,
-                                                        1.0 if self.filtered_error else 0.0]])
+                                                        1.0 if self.filtered_error else 0.0],
+                               self.increments])
+
+    @property
+    def increments(self):
+        """(s + 1) flags: flag i (1 <= i < s) is 1 where stage i's argument is stage i - 1's plus
+        u_{i-1} (a_i = a_{i-1} + e_{i-1}), flag s where the solution is the last stage's argument
+        plus u_s (stiffly accurate, m = a_s + e_s): Rodas5P's stages 7 and 8 and its solution,
+        each one axpy instead of a sum over the previous stages."""
+        a, m = self.A[:self.stages], self.b
+        rows = list(a[1:]) + [m]
+        flags = [0.0]
+        for i, row in enumerate(rows, start=1):
+            step = a[i - 1].copy()
+            step[i - 1] += 1.0
+            flags.append(1.0 if np.allclose(row, step, rtol=1e-13, atol=1e-13) else 0.0)
+        return np.array(flags, dtype=np.float64)
 
     @property
     def e(self):
