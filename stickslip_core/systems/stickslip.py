@@ -33,28 +33,28 @@ _TWO_OVER_PI = 2.0 / math.pi
 
 
 @nb.njit(cache=True, inline="always")
-def _force(a, d):
-    """f from its parts a = arctan(eps w), d = 1 + gamma |w|."""
-    return _TWO_OVER_PI * a / d
+def _force(a, rd):
+    """f from its parts a = arctan(eps w), rd = 1 / (1 + gamma |w|)."""
+    return _TWO_OVER_PI * a * rd
 
 
 @nb.njit(cache=True, inline="always")
-def _slope(w, eps, gamma, a, d):
+def _slope(w, eps, gamma, a, rd):
     """f'(w) from the same parts."""
     sgn = 1.0 if w > 0.0 else (-1.0 if w < 0.0 else 0.0)
-    return _TWO_OVER_PI * (eps / ((1.0 + (eps * w) ** 2) * d) - a * gamma * sgn / (d * d))
+    return _TWO_OVER_PI * rd * (eps / (1.0 + (eps * w) ** 2) - a * gamma * sgn * rd)
 
 
 @nb.njit(cache=True, inline="always")
 def friction(w, eps, gamma):
     """Smoothed friction law f(w) = (2/pi) arctan(eps w) / (1 + gamma |w|)."""
-    return _force(math.atan(eps * w), 1.0 + gamma * abs(w))
+    return _force(math.atan(eps * w), 1.0 / (1.0 + gamma * abs(w)))
 
 
 @nb.njit(cache=True, inline="always")
 def friction_slope(w, eps, gamma):
     """f'(w) = (2/pi) [eps / ((1+eps^2 w^2)(1+gamma|w|)) - arctan(eps w) gamma sgn(w) / (1+gamma|w|)^2]."""
-    return _slope(w, eps, gamma, math.atan(eps * w), 1.0 + gamma * abs(w))
+    return _slope(w, eps, gamma, math.atan(eps * w), 1.0 / (1.0 + gamma * abs(w)))
 
 
 @nb.njit(cache=True, inline="always")
@@ -74,14 +74,9 @@ def friction_curvature(w, eps, gamma):
 
 
 @nb.njit(cache=True, inline="always")
-def _rhs_given(x, p, f1, f2, out):
-    """Eq. (7) with the friction forces f(w_1) = f1 and f(w_2) = f2 given."""
+def _rhs_given(x, p, f1, f2, r1, r2, out):
+    """Eq. (7) with the friction forces f(w_1) = f1 and f(w_2) = f2 and r_i = 1/xi_i given."""
     y1, v1, y2, v2 = x[0], x[1], x[2], x[3]
-    # Multiplying by 1/xi_i (which depends on the parameters alone, so the divisions run while the
-    # arctangents are computed) instead of dividing by xi_i takes a division off the chain
-    # state -> friction -> acceleration that a Runge-Kutta stage waits for.
-    r1 = 1.0 / p[XI1]
-    r2 = 1.0 / p[XI2]
     k = 1.0 + p[BETA1]
     c = p[ALPHA0] * (v1 - v2)
     out[0] = v1
@@ -91,35 +86,46 @@ def _rhs_given(x, p, f1, f2, out):
 
 
 @nb.njit(cache=True, inline="always")
-def _jac_given(x, p, s1, s2, J):
-    """The Jacobian of Eq. (7) with the friction slopes f'(w_1) = s1 and f'(w_2) = s2 given."""
+def _jac_given(x, p, s1, s2, r1, r2, J):
+    """The Jacobian of Eq. (7) with the friction slopes f'(w_1) = s1 and f'(w_2) = s2 and
+    r_i = 1/xi_i given. Every entry is written (the six structural zeros too)."""
     y1, y2 = x[0], x[2]
-    r1 = 1.0 / p[XI1]
-    r2 = 1.0 / p[XI2]
     k = 1.0 + p[BETA1]
-    J[:, :] = 0.0
+    a0 = p[ALPHA0]
+    J[0, 0] = 0.0
     J[0, 1] = 1.0
-    J[2, 3] = 1.0
+    J[0, 2] = 0.0
+    J[0, 3] = 0.0
     J[1, 0] = (-k - 3.0 * p[BETA2] * y1 * y1) * r1
-    J[1, 1] = (-s1 - p[ALPHA0] - p[ALPHA1]) * r1
+    J[1, 1] = (-s1 - a0 - p[ALPHA1]) * r1
     J[1, 2] = r1
-    J[1, 3] = p[ALPHA0] * r1
+    J[1, 3] = a0 * r1
+    J[2, 0] = 0.0
+    J[2, 1] = 0.0
+    J[2, 2] = 0.0
+    J[2, 3] = 1.0
     J[3, 0] = r2
-    J[3, 1] = p[ALPHA0] * r2
+    J[3, 1] = a0 * r2
     J[3, 2] = (-k - 3.0 * p[BETA2] * y2 * y2) * r2
-    J[3, 3] = (-p[BETA] * s2 - p[ALPHA0] - p[ALPHA2]) * r2
+    J[3, 3] = (-p[BETA] * s2 - a0 - p[ALPHA2]) * r2
 
 
+# The evaluations multiply by 1/xi_i and 1/(1 + gamma |w_i|), each reciprocal computed once per
+# call: the divisions that depend on the parameters alone run while the arctangents are computed,
+# and one division per contact instead of three stays on the chain state -> friction ->
+# acceleration that a Runge-Kutta stage waits for.
 @nb.njit(cache=True, _nrt=False)
 def rhs(x, p, out):
     eps, gamma = p[EPS], p[GAMMA]
-    _rhs_given(x, p, friction(x[1] - p[V0], eps, gamma), friction(x[3] - p[V0], eps, gamma), out)
+    _rhs_given(x, p, friction(x[1] - p[V0], eps, gamma), friction(x[3] - p[V0], eps, gamma),
+               1.0 / p[XI1], 1.0 / p[XI2], out)
 
 
 @nb.njit(cache=True, _nrt=False)
 def jac(x, p, J):
     eps, gamma = p[EPS], p[GAMMA]
-    _jac_given(x, p, friction_slope(x[1] - p[V0], eps, gamma), friction_slope(x[3] - p[V0], eps, gamma), J)
+    _jac_given(x, p, friction_slope(x[1] - p[V0], eps, gamma), friction_slope(x[3] - p[V0], eps, gamma),
+               1.0 / p[XI1], 1.0 / p[XI2], J)
 
 
 @nb.njit(cache=True, _nrt=False)
@@ -127,12 +133,16 @@ def rhs_jac(x, p, out, J):
     """rhs and jac in one call, each arctangent of the friction law evaluated once (they are
     the dearest part of an evaluation); bitwise the values of ``rhs`` and ``jac``."""
     eps, gamma = p[EPS], p[GAMMA]
+    r1 = 1.0 / p[XI1]
+    r2 = 1.0 / p[XI2]
     w1 = x[1] - p[V0]
     w2 = x[3] - p[V0]
-    a1, d1 = math.atan(eps * w1), 1.0 + gamma * abs(w1)
-    a2, d2 = math.atan(eps * w2), 1.0 + gamma * abs(w2)
-    _rhs_given(x, p, _force(a1, d1), _force(a2, d2), out)
-    _jac_given(x, p, _slope(w1, eps, gamma, a1, d1), _slope(w2, eps, gamma, a2, d2), J)
+    a1, rd1 = math.atan(eps * w1), 1.0 / (1.0 + gamma * abs(w1))
+    a2, rd2 = math.atan(eps * w2), 1.0 / (1.0 + gamma * abs(w2))
+    s1 = _slope(w1, eps, gamma, a1, rd1)
+    s2 = _slope(w2, eps, gamma, a2, rd2)
+    _rhs_given(x, p, _force(a1, rd1), _force(a2, rd2), r1, r2, out)
+    _jac_given(x, p, s1, s2, r1, r2, J)
 
 
 @nb.njit(cache=True, _nrt=False)
