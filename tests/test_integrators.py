@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from stickslip_core.integrators import METHODS, layout as L, tableau_arrays
+from stickslip_core.integrators.control import FAC_MIN, SAFETY, predictive_factor
 from stickslip_core.integrators.driver import advance
 from stickslip_core.integrators.tableaus import DOP853, DP5, RK4
 from stickslip_core.orbit import run_orbit
@@ -134,3 +135,32 @@ def test_every_method_is_registered_with_a_summary():
         assert np.all(np.isfinite(A)) and np.all(np.isfinite(b))
         if m.family == L.FAMILY_ERK:
             assert abs(b.sum() - 1.0) < 1e-12
+
+
+def test_predictive_factor_extrapolates_a_geometric_error_growth():
+    """Gustafsson's predictive factor: with the error growing by r per step at a constant h, the
+    proposed step makes the next error SAFETY^-q x 1 if the trend goes on (the PI factor would
+    propose as if it stayed); at a steady error it is the plain I-controller."""
+    q = 5.0
+    for r in (1.0, 3.0, 10.0):
+        err = 0.5
+        fac = predictive_factor(err, err / r, 1e-3, 1e-3, q)
+        assert fac == pytest.approx(SAFETY * (r * err) ** (-1.0 / q), rel=1e-12)
+        # the next error at h fac, growing by r again: err r fac^q = SAFETY^q
+        assert err * r * fac ** q == pytest.approx(SAFETY ** q, rel=1e-12)
+    assert predictive_factor(1e6, 1e-2, 1e-3, 1e-3, q) == FAC_MIN
+
+
+@pytest.mark.parametrize("method", ["rodas5p", "auto"])
+def test_decelerations_into_stick_do_not_fail_every_second_step(method):
+    """Chaos-map point xi2 = 0.1, gamma = 1.9 (mass 2 sticks 97% of the time): while a mass
+    decelerates into stick the error grows geometrically at a constant step (the friction law's
+    derivatives grow like 1/|w|^k), and a controller that assumes a constant error proposed
+    steps that failed every second attempt there (14% of all steps rejected). With the
+    predictive factor 2-3% are."""
+    params = dict(beta=21, v0=0.2, alpha0=0.0045, alpha1=0.01, alpha2=0.19, beta1=0.12, beta2=0.2, xi1=0.1,
+                  xi2=0.1, gamma=1.9)
+    run = run_orbit("stickslip", params, (-0.1, 0.0, 0.2, 0.0),
+                    Settings(method=method, transient=100.0, time=100.0, exponents=1, n_history=2, n_batches=2))
+    assert run.status == "ok" and run.stick_time[1] / 100.0 > 0.9
+    assert run.stats["n_rejected"] < 0.05 * run.stats["n_steps"], run.stats

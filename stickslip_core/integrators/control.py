@@ -77,6 +77,22 @@ def pi_factor(err, err_old, q, accepted):
     return min(FAC_MAX, max(FAC_MIN, fac))
 
 
+@nb.njit(cache=True, _nrt=False, inline="always")
+def predictive_factor(err, err_acc, h, h_acc, q):
+    """Gustafsson's predictive step factor (Gustafsson 1994, ACM TOMS 20:496; as in Hairer's
+    RADAU5, Hairer & Wanner 1996, IV.8, Eq. 8.21): h_new/h = SAFETY (h/h_acc) (err_acc/err^2)^(1/q),
+    err_acc and h_acc those of the previous accepted step. It extrapolates the error's trend,
+    where the PI factor assumes the error constant: where the error grows geometrically from
+    step to step at a constant h (a mass decelerating into stick, the friction law's
+    derivatives growing like 1/|w|^k), the PI controller proposed steps that failed every
+    second attempt (a tenth of all the steps on the chaos map's costliest points). The driver
+    takes the smaller of the two factors after an accepted step."""
+    if err == 0.0:
+        return FAC_MAX
+    fac = SAFETY * (h / h_acc) * math.exp((math.log(err_acc) - 2.0 * math.log(err)) / q)
+    return min(FAC_MAX, max(FAC_MIN, fac))
+
+
 @nb.njit(cache=True, _nrt=False)
 def paper_factor(increment, delta):
     """The paper's rule, Eqs. (11)-(12): h_new = 0.95 h (delta/dy)^0.25 if dy < delta (accept),

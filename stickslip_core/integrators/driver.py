@@ -22,7 +22,7 @@ import numpy as np
 
 from ..systems import kernels as sysk
 from . import layout as L
-from .control import combined_norm, error_norm, paper_factor, pi_factor
+from .control import combined_norm, error_norm, paper_factor, pi_factor, predictive_factor
 from .dense import dense_component, dense_state
 from .erk import dense_stages, erk_step
 from .rosenbrock import dense_rows, ros_step
@@ -325,6 +325,8 @@ def _advance(sid, p, A, b, c, e, P, q, A2, b2, c2, e2, P2, q2, cfg, icfg, z, t0,
                 h = _initial_step(sid, p, z, K[0], n, q, rtol, atol, hmax, z_tmp, err[:n])
                 counts[0] += 1
     err_old = cstate[L.C_ERR_OLD] if cstate[L.C_ERR_OLD] > 0.0 else 1e-4
+    h_acc = cstate[L.C_H_ACC]            # the last accepted step (0: none of this family yet)
+    err_acc = cstate[L.C_ERR_ACC]
     t = t0
     status = L.OK
     last_nonfinite = False
@@ -380,6 +382,10 @@ def _advance(sid, p, A, b, c, e, P, q, A2, b2, c2, e2, P2, q2, cfg, icfg, z, t0,
             accepted = finite and en <= 1.0
             fac = pi_factor(en, err_old, qs, accepted) if finite else 0.1
             if accepted:
+                if h_acc > 0.0:
+                    fac = min(fac, predictive_factor(en, err_acc, h_try, h_acc, qs))
+                h_acc = h_try
+                err_acc = max(en, 1e-2)
                 err_old = max(en, 1e-4)
         if not accepted:
             last_nonfinite = not finite
@@ -407,7 +413,10 @@ def _advance(sid, p, A, b, c, e, P, q, A2, b2, c2, e2, P2, q2, cfg, icfg, z, t0,
         t = t1 if final else t + h_try
         if switching:
             # W[s - 1]: the explicit step's last stage argument (unused on the Rosenbrock side)
-            family = _stiffness_switch(family, h_try, z_new, W[s - 1], K, s, J, n, cstate)
+            family_next = _stiffness_switch(family, h_try, z_new, W[s - 1], K, s, J, n, cstate)
+            if family_next != family:
+                family = family_next
+                h_acc = 0.0      # the other method's error constants: no trend to extrapolate
         for r in range(N):
             z[r] = z_new[r]
             K[0, r] = K[s, r]
@@ -428,6 +437,8 @@ def _advance(sid, p, A, b, c, e, P, q, A2, b2, c2, e2, P2, q2, cfg, icfg, z, t0,
         acc[L.ACC_TRACE] += z[N - 1]
     cstate[L.C_H] = h
     cstate[L.C_ERR_OLD] = err_old
+    cstate[L.C_H_ACC] = h_acc
+    cstate[L.C_ERR_ACC] = err_acc
     if switching:
         cstate[L.C_FAMILY] = family + 1
     stats[L.N_RHS] += counts[0]

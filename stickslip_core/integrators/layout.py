@@ -21,8 +21,9 @@ DIR_DOWN, DIR_UP, DIR_BOTH = -1, 1, 0
 (N_STEPS, N_REJECTED, N_RHS, N_JAC, N_CROSSINGS, N_STORED, N_DECOMP, N_STATS) = range(8)
 
 # Controller state carried between calls, cstate[...]; C_FAMILY: 1 + the family of the last
-# step of a switching run (0: not started), C_SWITCH_COUNT: consecutive steps calling for the other
-(C_H, C_ERR_OLD, C_FAMILY, C_SWITCH_COUNT, N_CSTATE) = range(5)
+# step of a switching run (0: not started), C_SWITCH_COUNT: consecutive steps calling for the other,
+# C_H_ACC, C_ERR_ACC: step and error of the last accepted step (the predictive controller)
+(C_H, C_ERR_OLD, C_FAMILY, C_SWITCH_COUNT, C_H_ACC, C_ERR_ACC, N_CSTATE) = range(7)
 
 # Accumulators over the averaging time, acc[...] (only while accumulating)
 (ACC_TIME, ACC_TRACE, ACC_STICK0, ACC_STICK1, ACC_LOG0) = range(5)
