@@ -72,7 +72,7 @@ import numpy as np
 
 from ..systems import stickslip_exact as sx
 from . import layout as L
-from .control import error_norm, pi_factor
+from .control import error_norm, pi_factor, predictive_factor
 from .dense import dense_component, dense_state
 from .driver import _EPS_T, _H_TINY, _locate, _sections, orthonormalise, start_status
 from .erk import begin_step, end_step, scatter_stage, stage_argument
@@ -452,6 +452,8 @@ def _loop(A, b, e, P, q, p, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats,
             h = 1e-6 if (d0 < 1e-10 * n or d1 < 1e-10 * n) else 0.01 * math.sqrt(d0 / d1)
             h = min(h, hmax)
     err_old = cstate[L.C_ERR_OLD] if cstate[L.C_ERR_OLD] > 0.0 else 1e-4
+    h_acc = cstate[L.C_H_ACC]            # the last accepted step in this mode (0: none)
+    err_acc = cstate[L.C_ERR_ACC]
     t = t0
     last_nonfinite = False
     while t < t1 and status == L.OK:
@@ -493,6 +495,10 @@ def _loop(A, b, e, P, q, p, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats,
             h = h_try * fac
             continue
         last_nonfinite = False
+        if h_acc > 0.0:
+            fac = min(fac, predictive_factor(en, err_acc, h_try, h_acc, q))
+        h_acc = h_try
+        err_acc = max(en, 1e-2)
         err_old = max(en, 1e-4)
 
         # Earliest mode transition inside the accepted step.
@@ -558,6 +564,7 @@ def _loop(A, b, e, P, q, p, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats,
                 break
             _mode_rhs(p, mode, z, n, m, K[0], J)     # FSAL is broken by the new mode
             n_rhs += 1
+            h_acc = 0.0                              # and the error's trend with it
             if all_stuck and _n_stuck(mode) < sx.N_CONTACTS:
                 h_try = min(h_try, hmax)             # released: back under h_max (below)
         elif live > 0:
@@ -572,6 +579,8 @@ def _loop(A, b, e, P, q, p, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats,
             acc[L.ACC_LOG0 + j] = -math.inf
     cstate[L.C_H] = h
     cstate[L.C_ERR_OLD] = err_old
+    cstate[L.C_H_ACC] = h_acc
+    cstate[L.C_ERR_ACC] = err_acc
     stats[L.N_RHS] += n_rhs
     stats[L.N_JAC] += n_rhs
     return status, t
