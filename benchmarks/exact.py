@@ -21,7 +21,15 @@ on a shared machine); the issue's floor is 100. lambda1 of the two
 models differs by the model error of eps (the smoothed law releases below the static limit,
 by about 2 sqrt(2 gamma / (pi eps)), and does not truly stick), not by integration error.
 
-Prints a table and writes ``benchmarks/out/exact.csv``. Run from the repository root:
+A second table compares the two at equal accuracy as approximations of dry friction: the
+smoothed run at the tightest tolerance differs from the exact reference by the model error of
+eps (lambda1 and the first 20 Poincare points); the exact model is run at each of
+``--loose-rtols`` too (default 1e-4..1e-7), and the speed-up there is CPU(dp5, smoothed, tightest
+rtol) / CPU(cheapest exact run whose lambda1 and Poincare differences from the reference are both
+not larger than the smoothed run's). The exact runs are timed as the median of ``--repeats``
+runs (default 5: they take milliseconds).
+
+Prints the tables and writes ``benchmarks/out/exact.csv`` (and ``exact_accuracy.csv``). Run from the repository root:
 ``nice .venv/bin/python benchmarks/exact.py [--time 2000] [--eps 1e3] [--rtols 1e-8,1e-6]
 [--cases fig03,fig07]``.
 """
@@ -54,11 +62,16 @@ def _settings(method, T, rtol):
                     n_history=20, n_batches=10, max_steps=2_000_000_000)
 
 
-def _timed(system, params, x0, settings):
-    """Result, wall seconds and CPU seconds of this process (the machine may be shared)."""
-    t, c = time.perf_counter(), time.process_time()
-    res = compute_point(system, params, x0, settings)
-    return res, time.perf_counter() - t, time.process_time() - c
+def _timed(system, params, x0, settings, repeats=1):
+    """Result, wall seconds and CPU seconds of this process (the machine may be shared); the
+    medians over ``repeats`` runs."""
+    walls, cpus = [], []
+    for _ in range(repeats):
+        t, c = time.perf_counter(), time.process_time()
+        res = compute_point(system, params, x0, settings)
+        walls.append(time.perf_counter() - t)
+        cpus.append(time.process_time() - c)
+    return res, float(np.median(walls)), float(np.median(cpus))
 
 
 def _poincare_diff(a, b, k=20):
@@ -73,6 +86,9 @@ def main(argv=None):
     ap.add_argument("--time", type=float, default=2000.0)
     ap.add_argument("--eps", type=float, default=1e3)
     ap.add_argument("--rtols", default="1e-8,1e-6", help="tolerances (both models), comma-separated")
+    ap.add_argument("--loose-rtols", default="1e-4,1e-5,1e-6,1e-7",
+                    help="further tolerances of the exact model for the equal-accuracy table")
+    ap.add_argument("--repeats", type=int, default=5, help="runs per exact-model timing (median)")
     ap.add_argument("--cases", default=",".join(CASES))
     ap.add_argument("--out", default=str(Path(__file__).parent / "out" / "exact.csv"))
     args = ap.parse_args(argv)
@@ -84,13 +100,18 @@ def main(argv=None):
     compute_point("stickslip_exact", p0, x0, _settings("exact", 1.0, rtols[0]))
     compute_point("stickslip", dict(p0, eps=args.eps), x0, _settings("dp5", 0.01, rtols[0]))
 
-    rows = []
+    loose = sorted({float(r) for r in args.loose_rtols.split(",") if r} | set(rtols), reverse=True)
+    rows, acc_rows = [], []
     for name in names:
         params, x0 = CASES[name]
         ref = _timed("stickslip_exact", params, x0, _settings("exact", args.time, min(rtols) * 1e-3))[0]
+        exact_runs = {}
         for rtol in rtols:
-            ex, t_ex, c_ex = _timed("stickslip_exact", params, x0, _settings("exact", args.time, rtol))
+            ex, t_ex, c_ex = _timed("stickslip_exact", params, x0, _settings("exact", args.time, rtol), args.repeats)
+            exact_runs[rtol] = (ex, c_ex)
             sm, t_sm, c_sm = _timed("stickslip", dict(params, eps=args.eps), x0, _settings("dp5", args.time, rtol))
+            if rtol == min(rtols):
+                smooth = (sm, c_sm, rtol)
             rows.append(dict(
                 case=name, time=args.time, eps=args.eps, rtol=rtol,
                 exact_wall_s=t_ex, exact_cpu_s=c_ex, exact_steps=ex.n_steps, exact_status=ex.status,
@@ -107,6 +128,23 @@ def main(argv=None):
             print(f"{name} rtol={rtol:g}: exact {t_ex:.3f} s ({ex.n_steps} steps), dp5 eps={args.eps:g} "
                   f"{t_sm:.1f} s ({sm.n_steps} steps): {r['speedup']:.0f}x wall, {r['speedup_cpu']:.0f}x cpu", flush=True)
 
+        # Equal accuracy as an approximation of dry friction (the exact reference).
+        for rtol in loose:
+            if rtol not in exact_runs:
+                ex, _, c_ex = _timed("stickslip_exact", params, x0, _settings("exact", args.time, rtol), args.repeats)
+                exact_runs[rtol] = (ex, c_ex)
+        sm, c_sm, sm_rtol = smooth
+        sm_l1 = abs(float(sm.exponents[0]) - float(ref.exponents[0]))
+        sm_pc = _poincare_diff(sm, ref)
+        for rtol in loose:
+            ex, c_ex = exact_runs[rtol]
+            l1 = abs(float(ex.exponents[0]) - float(ref.exponents[0]))
+            pc = _poincare_diff(ex, ref)
+            acc_rows.append(dict(case=name, exact_rtol=rtol, exact_cpu_s=c_ex, exact_steps=ex.n_steps,
+                                 exact_lambda1_err=l1, exact_poincare_err=pc, smooth_rtol=sm_rtol, smooth_cpu_s=c_sm,
+                                 smooth_lambda1_err=sm_l1, smooth_poincare_err=sm_pc,
+                                 as_accurate=bool(l1 <= sm_l1 and pc <= sm_pc), speedup_cpu=c_sm / c_ex))
+
     print()
     print(f"T = {args.time:g}, lambda1 only, smoothed law at eps = {args.eps:g}; num.err = |change| of the exact "
           f"model at rtol = {min(rtols) * 1e-3:g}; model = max |Poincare point difference| exact vs smoothed "
@@ -120,13 +158,31 @@ def main(argv=None):
               f"{r['exact_poincare_err']:9.1e} {r['dp5_wall_s']:7.2f} {r['dp5_steps']:8d} {r['dp5_lambda1']:8.4f} "
               f"{r['dp5_lambda1_stderr']:6.4f} {r['model_poincare_diff']:7.1e} {r['speedup']:6.0f} "
               f"{r['speedup_cpu']:6.0f}")
+    print(f"\nEqual accuracy as an approximation of dry friction: differences from the exact model at rtol "
+          f"{min(rtols) * 1e-3:g} (lambda1; first 20 Poincare points); CPU s (exact: median of {args.repeats})")
+    print(f"{'case':6} {'model':>22} {'cpu s':>7} {'steps':>8} {'|dlam1|':>8} {'dPoinc':>8} {'as accurate':>11} "
+          f"{'x cpu':>6}")
+    for name in names:
+        sel = [r for r in acc_rows if r["case"] == name]
+        r0 = sel[0]
+        print(f"{name:6} {'smoothed dp5 ' + format(r0['smooth_rtol'], '.0e'):>22} {r0['smooth_cpu_s']:7.3f} {'':>8} "
+              f"{r0['smooth_lambda1_err']:8.1e} {r0['smooth_poincare_err']:8.1e}")
+        for r in sel:
+            print(f"{'':6} {'exact ' + format(r['exact_rtol'], '.0e'):>22} {r['exact_cpu_s']:7.4f} {r['exact_steps']:8d} "
+                  f"{r['exact_lambda1_err']:8.1e} {r['exact_poincare_err']:8.1e} {'yes' if r['as_accurate'] else 'no':>11} "
+                  f"{r['speedup_cpu']:6.0f}")
+        ok = [r for r in sel if r["as_accurate"]]
+        if ok:
+            best = min(ok, key=lambda r: r["exact_cpu_s"])
+            print(f"{'':6} cheapest as accurate: exact at rtol {best['exact_rtol']:.0e}, {best['speedup_cpu']:.0f}x cpu")
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    with open(out, "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
-    print(f"\nwritten {out}")
+    for path, table in ((out, rows), (out.with_name(out.stem + "_accuracy.csv"), acc_rows)):
+        with open(path, "w", newline="") as fh:
+            w = csv.DictWriter(fh, fieldnames=list(table[0]))
+            w.writeheader()
+            w.writerows(table)
+        print(f"written {path}")
     return rows
 
 
