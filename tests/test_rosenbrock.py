@@ -149,7 +149,7 @@ def _kernel_arrays(n, m):
 
 def _kernel_step(sid, p, z, h, n, m, need_div, w):
     ros_step(sid, p, z, h, A_PACK, B_PACK, C_PACK, E_PACK, n, m, need_div, w["K"], w["W"], w["z_new"],
-             w["z_tmp"], w["err"], w["J"], w["Minv"], w["Mw"], w["Hs"], w["counts"])
+             w["z_tmp"], w["err"], w["J"], False, w["Minv"], w["Mw"], w["Hs"], w["counts"])
 
 
 def test_kernel_is_the_reference_step_with_the_filtered_error():
@@ -604,7 +604,7 @@ def _rodas_fixed_steps(system, z0, T, nsteps, m, c_packed=C5):
     extended_rhs(sy.sid, p, z, n, m, True, w["K"][0], w["J"])
     for _ in range(nsteps):
         ros_step(sy.sid, p, z, T / nsteps, A5, B5, c_packed, E5, n, m, True, w["K"], w["W"], w["z_new"],
-                 w["z_tmp"], w["err"], w["J"], w["Minv"], w["Mw"], w["Hs"], w["counts"])
+                 w["z_tmp"], w["err"], w["J"], False, w["Minv"], w["Mw"], w["Hs"], w["counts"])
         z[:] = w["z_new"]
         w["K"][0] = w["K"][S5]
     return z

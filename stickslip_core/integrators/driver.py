@@ -315,6 +315,10 @@ def _advance(sid, p, A, b, c, e, P, q, A2, b2, c2, e2, P2, q2, cfg, icfg, z, t0,
         return start, t0
     counts[1] += extended_rhs(sid, p, z, n, m, need_div, K[0], J)
     counts[0] += 1
+    # J = J(z) after every evaluation of F at z when F needs the Jacobian; a rejected step leaves
+    # it at the rejected trial point (the Rosenbrock step then evaluates it again)
+    j_fresh = m > 0 or need_div
+    j_current = j_fresh
     if ctrl == L.CTRL_FIXED:
         h = cfg[L.H_FIXED]
     else:
@@ -355,8 +359,8 @@ def _advance(sid, p, A, b, c, e, P, q, A2, b2, c2, e2, P2, q2, cfg, icfg, z, t0,
             s = b2.size
             Ps = P2
             qs = q2
-            ros_step(sid, p, z, h_try, A2, b2, c2, e2, n, m, need_div, K, W, z_new, z_tmp, err, J, Minv, Mw, Hs,
-                     counts)
+            ros_step(sid, p, z, h_try, A2, b2, c2, e2, n, m, need_div, K, W, z_new, z_tmp, err, J, j_current, Minv,
+                     Mw, Hs, counts)
             stats[L.N_DECOMP] += 1
         stats[L.N_STEPS] += 1
 
@@ -387,6 +391,7 @@ def _advance(sid, p, A, b, c, e, P, q, A2, b2, c2, e2, P2, q2, cfg, icfg, z, t0,
                 h_acc = h_try
                 err_acc = max(en, 1e-2)
                 err_old = max(en, 1e-4)
+        j_current = accepted and j_fresh
         if not accepted:
             last_nonfinite = not finite
             stats[L.N_REJECTED] += 1

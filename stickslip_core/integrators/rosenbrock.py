@@ -39,7 +39,8 @@ field (the subspace y1 = y2 of the symmetric stick-slip model), each solve is sy
 that the step stays on it to the last bit, as an explicit method does (``state_swap``).
 
 Conventions shared with ``erk_step``: on entry K[0] = F(z), and J may be stale (after a
-rejected step it belongs to the rejected trial point), so J(x) is re-evaluated here; on exit
+rejected step it belongs to the rejected trial point), so J(x) is re-evaluated here unless
+``j_current`` says that J = J(x) already; on exit
 z_new is the proposed solution, err the embedded error estimate (same layout as z), K[s] =
 F(z_new) and J = J(x_new) when F needs the Jacobian (m > 0 or the divergence), W[i] = u_i
 (W[s] is scratch), Minv (n, n) the inverse of the iteration matrix (``invert``), Mw (n + 1,
@@ -204,7 +205,7 @@ def coupled_solve(n, m, exact, need_div, Minv, tmp, x, hg, g, Hs):
 
 
 @nb.njit(cache=True, _nrt=False)
-def ros_step(sid, p, z, h, A, b, c, e, n, m, need_div, K, W, z_new, z_tmp, err, J, Minv, Mw, Hs, counts):
+def ros_step(sid, p, z, h, A, b, c, e, n, m, need_div, K, W, z_new, z_tmp, err, J, j_current, Minv, Mw, Hs, counts):
     """One Rosenbrock(-W) step of size h from z; see the module docstring for the arrays.
 
     A: (2s + q) x s, rows 0..s-1 the stage coefficients a_ij, rows s..2s-1 the coupling c_ij,
@@ -220,9 +221,12 @@ def ros_step(sid, p, z, h, A, b, c, e, n, m, need_div, K, W, z_new, z_tmp, err, 
     filtered = c[s + 2] != 0.0
     hg = h * gam
     inv_h = 1.0 / h
-    # The iteration matrix from the Jacobian at z's state (J on entry may be stale).
-    sysk.jac(sid, z[:n], p, J)
-    counts[1] += 1
+    # The iteration matrix from the Jacobian at z's state: J on entry is stale after a rejected
+    # step (it belongs to the rejected trial point), current after an accepted one whose F
+    # needed the Jacobian (j_current; the driver knows which).
+    if not j_current:
+        sysk.jac(sid, z[:n], p, J)
+        counts[1] += 1
     M = Mw[:n]
     tmp = Mw[n]
     for i in range(n):
