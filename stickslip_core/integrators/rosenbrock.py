@@ -56,7 +56,7 @@ import math
 import numba as nb
 
 from ..systems import kernels as sysk
-from .variational import extended_rhs
+from .variational import extended_rhs, matvec4
 
 
 @nb.njit(cache=True, _nrt=False)
@@ -109,7 +109,14 @@ def invert(M, n, Minv):
 
 @nb.njit(cache=True, _nrt=False, inline="always")
 def apply_inverse(Minv, n, x, off, tmp):
-    """x[off:off+n] = Minv x[off:off+n] (tmp: n-vector scratch)."""
+    """x[off:off+n] = Minv x[off:off+n] (tmp: n-vector scratch; n = 4: ``matvec4``)."""
+    if n == 4:
+        y0, y1, y2, y3 = matvec4(Minv, x, off)
+        x[off] = y0
+        x[off + 1] = y1
+        x[off + 2] = y2
+        x[off + 3] = y3
+        return
     for i in range(n):
         acc = 0.0
         for j in range(n):
@@ -167,6 +174,16 @@ def second_derivatives(sid, z, p, n, m, need_div, Hs, g, u, v, out):
     sysk.hessian(sid, z, p, Hs, u, v, out)
     for k in range(m):
         base = n + k * n
+        if n == 4:
+            # literal trip counts, unrolled (see ``variational.matvec4``)
+            v0 = z[base]
+            v1 = z[base + 1]
+            v2 = z[base + 2]
+            v3 = z[base + 3]
+            for i in range(4):
+                for l in range(4):
+                    Hs[n + k, i, l] = Hs[i, 0, l] * v0 + Hs[i, 1, l] * v1 + Hs[i, 2, l] * v2 + Hs[i, 3, l] * v3
+            continue
         for i in range(n):
             for l in range(n):
                 acc = 0.0
@@ -191,11 +208,18 @@ def coupled_solve(n, m, exact, need_div, Minv, tmp, x, hg, g, Hs):
     for k in range(m):
         base = n + k * n
         if exact:
-            for r in range(n):
-                acc = 0.0
-                for l in range(n):
-                    acc += Hs[n + k, r, l] * x[l]
-                x[base + r] += acc
+            if n == 4:
+                y0, y1, y2, y3 = matvec4(Hs[n + k], x, 0)
+                x[base] += y0
+                x[base + 1] += y1
+                x[base + 2] += y2
+                x[base + 3] += y3
+            else:
+                for r in range(n):
+                    acc = 0.0
+                    for l in range(n):
+                        acc += Hs[n + k, r, l] * x[l]
+                    x[base + r] += acc
         apply_inverse(Minv, n, x, base, tmp)
     acc = x[last]
     if exact and need_div:

@@ -28,10 +28,35 @@ def extended_size(n, m):
 
 
 @nb.njit(cache=True, _nrt=False, inline="always")
+def matvec4(M, x, off):
+    """M x[off:off+4] as four scalars, for M 4 x 4: the small products of the step loops (J v,
+    the Rosenbrock solves) with literal indices for the systems of dimension 4 (the stick-slip
+    model, the hyperchaotic Rossler system). The generic loops over a runtime n compile to
+    scalar code with loop control for every row; these unroll into a few vector multiply-adds
+    (a 4 x 4 product 19 -> 6 ns). x[off:off+4] is read before anything is written, so the
+    caller may store the result over it."""
+    a0 = x[off]
+    a1 = x[off + 1]
+    a2 = x[off + 2]
+    a3 = x[off + 3]
+    return (M[0, 0] * a0 + M[0, 1] * a1 + M[0, 2] * a2 + M[0, 3] * a3,
+            M[1, 0] * a0 + M[1, 1] * a1 + M[1, 2] * a2 + M[1, 3] * a3,
+            M[2, 0] * a0 + M[2, 1] * a1 + M[2, 2] * a2 + M[2, 3] * a3,
+            M[3, 0] * a0 + M[3, 1] * a1 + M[3, 2] * a2 + M[3, 3] * a3)
+
+
+@nb.njit(cache=True, _nrt=False, inline="always")
 def tangent_rhs(J, z, n, m, out):
     """out[v_k] = J v_k for every tangent vector; J is the Jacobian at z's state."""
     for k in range(m):
         base = n + k * n
+        if n == 4:
+            y0, y1, y2, y3 = matvec4(J, z, base)
+            out[base] = y0
+            out[base + 1] = y1
+            out[base + 2] = y2
+            out[base + 3] = y3
+            continue
         for i in range(n):
             acc = 0.0
             for j in range(n):
