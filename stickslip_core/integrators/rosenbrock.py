@@ -198,12 +198,14 @@ def second_derivatives(sid, z, p, n, m, need_div, Hs, g, u, v, out):
             g[k] = acc
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, _nrt=False, inline="always")
 def coupled_solve(n, m, exact, need_div, Minv, tmp, x, hg, g, Hs):
     """The tangent and tau blocks of (I/(h gamma) - T) w = x, in place, once the state block
     x[:n] holds w_x: with the exact extended Jacobian each tangent right-hand side gains
     H(v_k) w_x (the matrices of ``second_derivatives``) and tau = h gamma (x_tau + g . w_x);
-    with the block-diagonal T the blocks decouple and tau = h gamma x_tau."""
+    with the block-diagonal T the blocks decouple and tau = h gamma x_tau. Inlined into the
+    stage loop: as a call (its ten arguments passed as structs at every stage) it cost 8-12% of
+    a Rodas5P step more."""
     last = x.size - 1
     for k in range(m):
         base = n + k * n
