@@ -165,16 +165,19 @@ def main(argv=None):
     for name in names:
         sel = [r for r in acc_rows if r["case"] == name]
         r0 = sel[0]
-        print(f"{name:6} {'smoothed dp5 ' + format(r0['smooth_rtol'], '.0e'):>22} {r0['smooth_cpu_s']:7.3f} {'':>8} "
+        label = "smoothed dp5 " + format(r0["smooth_rtol"], ".0e")
+        print(f"{name:6} {label:>22} {r0['smooth_cpu_s']:7.3f} {'':>8} "
               f"{r0['smooth_lambda1_err']:8.1e} {r0['smooth_poincare_err']:8.1e}")
         for r in sel:
-            print(f"{'':6} {'exact ' + format(r['exact_rtol'], '.0e'):>22} {r['exact_cpu_s']:7.4f} {r['exact_steps']:8d} "
-                  f"{r['exact_lambda1_err']:8.1e} {r['exact_poincare_err']:8.1e} {'yes' if r['as_accurate'] else 'no':>11} "
-                  f"{r['speedup_cpu']:6.0f}")
+            label = "exact " + format(r["exact_rtol"], ".0e")
+            verdict = "yes" if r["as_accurate"] else "no"
+            print(f"{'':6} {label:>22} {r['exact_cpu_s']:7.4f} {r['exact_steps']:8d} {r['exact_lambda1_err']:8.1e} "
+                  f"{r['exact_poincare_err']:8.1e} {verdict:>11} {r['speedup_cpu']:6.0f}")
         ok = [r for r in sel if r["as_accurate"]]
         if ok:
             best = min(ok, key=lambda r: r["exact_cpu_s"])
-            print(f"{'':6} cheapest as accurate: exact at rtol {best['exact_rtol']:.0e}, {best['speedup_cpu']:.0f}x cpu")
+            print(f"{'':6} cheapest as accurate: exact at rtol {best['exact_rtol']:.0e}, "
+                  f"{best['speedup_cpu']:.0f}x cpu")
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     for path, table in ((out, rows), (out.with_name(out.stem + "_accuracy.csv"), acc_rows)):

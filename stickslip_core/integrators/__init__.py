@@ -28,9 +28,10 @@ class Method:
 
 METHODS = {
     "dp5": Method("dp5", DP5, layout.FAMILY_ERK, layout.CTRL_PI,
-                  "Dormand-Prince 5(4), PI step control, 4th-order dense output (default)"),
+                  "Dormand-Prince 5(4), PI step control with a predictive bound, 4th-order dense output (default)"),
     "dop853": Method("dop853", DOP853, layout.FAMILY_ERK, layout.CTRL_PI,
-                     "Dormand-Prince 8(5,3) (Hairer's DOP853), PI step control, 7th-order dense output"),
+                     "Dormand-Prince 8(5,3) (Hairer's DOP853), PI step control with a predictive bound, "
+                     "7th-order dense output"),
     "rk4": Method("rk4", RK4, layout.FAMILY_ERK, layout.CTRL_FIXED,
                   "classical Runge-Kutta 4, fixed step h (settings.h)"),
     "paper": Method("paper", RK4, layout.FAMILY_ERK, layout.CTRL_PAPER,

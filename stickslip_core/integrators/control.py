@@ -17,8 +17,10 @@ what the averaging leaves. The state's atol asked 1e-10 of them, and with it Rod
 1.7-1.8x the steps on the sticking cases of benchmarks/stiff.py; a factor 10 looser than the
 state's rtol saves another 10-37% of the steps (docs/defaults.md).
 
-The norm and the controller are inlined into the step loops (``inline="always"``; see
-``variational``).
+The step factor after an accepted step is the smaller of the PI factor (Gustafsson 1991, as in
+DOPRI5) and Gustafsson's predictive factor (1994, as in RADAU5), which follows a trend in the
+error; after a rejected step it is the plain I-controller's. The norm and the controllers are
+inlined into the step loops (``inline="always"``; see ``variational``).
 """
 import math
 
