@@ -27,7 +27,8 @@ eps (lambda1 and the first 20 Poincare points); the exact model is run at each o
 ``--loose-rtols`` too (default 1e-4..1e-7), and the speed-up there is CPU(dp5, smoothed, tightest
 rtol) / CPU(cheapest exact run whose lambda1 and Poincare differences from the reference are both
 not larger than the smoothed run's). The exact runs are timed as the median of ``--repeats``
-runs (default 5: they take milliseconds).
+runs (default 5: they take milliseconds), the smoothed ones of ``--dp5-repeats`` (default 3): the
+machine's speed drifts by 10-30% over minutes, which a single run of each would put into the ratio.
 
 Prints the tables and writes ``benchmarks/out/exact.csv`` (and ``exact_accuracy.csv``). Run from the repository root:
 ``nice .venv/bin/python benchmarks/exact.py [--time 2000] [--eps 1e3] [--rtols 1e-8,1e-6]
@@ -89,6 +90,7 @@ def main(argv=None):
     ap.add_argument("--loose-rtols", default="1e-4,1e-5,1e-6,1e-7",
                     help="further tolerances of the exact model for the equal-accuracy table")
     ap.add_argument("--repeats", type=int, default=5, help="runs per exact-model timing (median)")
+    ap.add_argument("--dp5-repeats", type=int, default=3, help="runs per smoothed-model timing (median)")
     ap.add_argument("--cases", default=",".join(CASES))
     ap.add_argument("--out", default=str(Path(__file__).parent / "out" / "exact.csv"))
     args = ap.parse_args(argv)
@@ -109,7 +111,8 @@ def main(argv=None):
         for rtol in rtols:
             ex, t_ex, c_ex = _timed("stickslip_exact", params, x0, _settings("exact", args.time, rtol), args.repeats)
             exact_runs[rtol] = (ex, c_ex)
-            sm, t_sm, c_sm = _timed("stickslip", dict(params, eps=args.eps), x0, _settings("dp5", args.time, rtol))
+            sm, t_sm, c_sm = _timed("stickslip", dict(params, eps=args.eps), x0, _settings("dp5", args.time, rtol),
+                                    args.dp5_repeats)
             if rtol == min(rtols):
                 smooth = (sm, c_sm, rtol)
             rows.append(dict(
