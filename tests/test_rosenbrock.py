@@ -635,6 +635,30 @@ def test_rodas5p_order_five_for_state_tangent_vectors_and_divergence(system):
     assert errs[-1, 2] < 1e-11 or abs(rates[2] - 5.0) < 0.5, (rates, errs)
 
 
+def test_incremental_stages_are_the_full_stage_sums():
+    """Rodas5P's stages 7 and 8 and its solution are the previous stage's argument plus its
+    increment (a_7 = a_6 + e_6, a_8 = a_7 + e_7, m = a_8 + e_8; ROS34PW2's solution likewise):
+    the flags say so, the coefficients agree, and the kernel's one-axpy path gives the full sums'
+    result (flags cleared) to rounding, on the stick-slip model and on hyperrossler."""
+    assert list(R5.increments) == [0, 0, 0, 0, 0, 0, 1, 1, 1]
+    assert list(TAB.increments) == [0, 0, 0, 0, 1]
+    a5 = A5[:S5]
+    for i in range(1, S5):
+        if R5.increments[i]:
+            np.testing.assert_allclose(a5[i], a5[i - 1] + np.eye(S5)[i - 1], rtol=0, atol=1e-13)
+    np.testing.assert_allclose(B5, a5[-1] + np.eye(S5)[-1], rtol=0, atol=1e-13)
+    c_full = C5.copy()
+    c_full[S5 + 3:] = 0.0
+    for system in ("stickslip", "hyperrossler"):
+        n = get_system(system).dim
+        z0 = np.zeros(2 * n + 1)
+        z0[:n] = get_system(system).default_x0
+        z0[n:2 * n] = np.linspace(0.3, 0.7, n)
+        a = _rodas_fixed_steps(system, z0, 0.2, 10, 1)
+        b = _rodas_fixed_steps(system, z0, 0.2, 10, 1, c_full)
+        np.testing.assert_allclose(a, b, rtol=1e-13, atol=1e-13)
+
+
 def test_rodas5p_without_the_hessian_coupling_loses_its_tangent_order():
     """The same steps with the block-diagonal T of the W-methods (c[s + 1] = 0): the state keeps
     order 5 (its block is exact), the tangent vectors and tau fall to order 2."""

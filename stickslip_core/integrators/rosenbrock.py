@@ -56,7 +56,7 @@ import math
 import numba as nb
 
 from ..systems import kernels as sysk
-from .variational import extended_rhs, matvec4
+from .variational import extended_rhs, matvec, matvec4
 
 
 @nb.njit(cache=True, _nrt=False)
@@ -109,21 +109,8 @@ def invert(M, n, Minv):
 
 @nb.njit(cache=True, _nrt=False, inline="always")
 def apply_inverse(Minv, n, x, off, tmp):
-    """x[off:off+n] = Minv x[off:off+n] (tmp: n-vector scratch; n = 4: ``matvec4``)."""
-    if n == 4:
-        y0, y1, y2, y3 = matvec4(Minv, x, off)
-        x[off] = y0
-        x[off + 1] = y1
-        x[off + 2] = y2
-        x[off + 3] = y3
-        return
-    for i in range(n):
-        acc = 0.0
-        for j in range(n):
-            acc += Minv[i, j] * x[off + j]
-        tmp[i] = acc
-    for i in range(n):
-        x[off + i] = tmp[i]
+    """The solve: x[off:off+n] = Minv x[off:off+n] in place (tmp: n-vector scratch)."""
+    matvec(Minv, n, x, off, x, off, tmp)
 
 
 @nb.njit(cache=True, _nrt=False)

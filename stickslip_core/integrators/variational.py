@@ -46,22 +46,31 @@ def matvec4(M, x, off):
 
 
 @nb.njit(cache=True, _nrt=False, inline="always")
+def matvec(M, n, x, xo, out, oo, tmp):
+    """out[oo:oo+n] = M x[xo:xo+n] (``matvec4`` where n = 4; otherwise through tmp, an n-vector
+    scratch that may be out[oo:oo+n] itself when out is not x), so out may be x in place."""
+    if n == 4:
+        y0, y1, y2, y3 = matvec4(M, x, xo)
+        out[oo] = y0
+        out[oo + 1] = y1
+        out[oo + 2] = y2
+        out[oo + 3] = y3
+        return
+    for i in range(n):
+        acc = 0.0
+        for j in range(n):
+            acc += M[i, j] * x[xo + j]
+        tmp[i] = acc
+    for i in range(n):
+        out[oo + i] = tmp[i]
+
+
+@nb.njit(cache=True, _nrt=False, inline="always")
 def tangent_rhs(J, z, n, m, out):
     """out[v_k] = J v_k for every tangent vector; J is the Jacobian at z's state."""
     for k in range(m):
         base = n + k * n
-        if n == 4:
-            y0, y1, y2, y3 = matvec4(J, z, base)
-            out[base] = y0
-            out[base + 1] = y1
-            out[base + 2] = y2
-            out[base + 3] = y3
-            continue
-        for i in range(n):
-            acc = 0.0
-            for j in range(n):
-                acc += J[i, j] * z[base + j]
-            out[base + i] = acc
+        matvec(J, n, z, base, out, base, out[base:base + n])
 
 
 @nb.njit(cache=True, _nrt=False, inline="always")
