@@ -122,9 +122,9 @@ def state_swap(z, f, J, n, sigma):
 
     Why: on an invariant subspace such as y1 = y2 of the symmetric stick-slip model the exact
     step stays on it, and an explicit method keeps it to the last bit (the same operations on
-    both halves); the LU solve does not, and on a transversally unstable orbit (a symmetric
-    saddle cycle, SPEC pitfalls) its rounding acts as a 1e-16 nudge that grows until the
-    orbit leaves the subspace. Symmetrising each solve restores the exact invariance."""
+    both halves); the solve with the inverse does not, and on a transversally unstable orbit
+    (a symmetric saddle cycle, SPEC pitfalls) its rounding acts as a 1e-16 nudge that grows
+    until the orbit leaves the subspace. Symmetrising each solve restores the exact invariance."""
     nontrivial = False
     for i in range(n):
         sigma[i] = i

@@ -203,10 +203,11 @@ class RosenbrockTableau:
 
     @property
     def increments(self):
-        """(s + 1) flags: flag i (1 <= i < s) is 1 where stage i's argument is stage i - 1's plus
-        u_{i-1} (a_i = a_{i-1} + e_{i-1}), flag s where the solution is the last stage's argument
-        plus u_s (stiffly accurate, m = a_s + e_s): Rodas5P's stages 7 and 8 and its solution,
-        each one axpy instead of a sum over the previous stages."""
+        """(s + 1) flags, stages counted from 0: flag i (1 <= i < s) is 1 where stage i's argument
+        is stage i - 1's plus u_{i-1} (a_i = a_{i-1} + e_{i-1}), flag s where the solution is the
+        last stage's argument plus u_{s-1} (stiffly accurate, m = a_{s-1} + e_{s-1}): Rodas5P's
+        stages 7 and 8 (counted from 1) and its solution, each one axpy instead of a sum over the
+        previous stages."""
         a, m = self.A[:self.stages], self.b
         rows = list(a[1:]) + [m]
         flags = [0.0]
