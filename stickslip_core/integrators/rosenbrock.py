@@ -56,7 +56,7 @@ import math
 import numba as nb
 
 from ..systems import kernels as sysk
-from .variational import extended_rhs, matvec, matvec4
+from .variational import extended_rhs, matvec
 
 
 @nb.njit(cache=True, _nrt=False)
@@ -150,6 +150,18 @@ def state_swap(z, f, J, n, sigma):
     return True
 
 
+@nb.njit(cache=True, _nrt=False, inline="always")
+def _tangent_hessian(Hs, z, n, k):
+    """Hs[n + k] = H(v_k) = sum_j T[:, j, :] (v_k)_j from the tensor T in Hs[0..n-1]."""
+    base = n + k * n
+    for i in range(n):
+        for l in range(n):
+            acc = 0.0
+            for j in range(n):
+                acc += Hs[i, j, l] * z[base + j]
+            Hs[n + k, i, l] = acc
+
+
 @nb.njit(cache=True, _nrt=False)
 def second_derivatives(sid, z, p, n, m, need_div, Hs, g, u, v, out):
     """What the exact extended Jacobian needs of the second derivatives at z's state, once per
@@ -160,23 +172,10 @@ def second_derivatives(sid, z, p, n, m, need_div, Hs, g, u, v, out):
     (u, v, out: n-vector scratch for the generic tensor)."""
     sysk.hessian(sid, z, p, Hs, u, v, out)
     for k in range(m):
-        base = n + k * n
         if n == 4:
-            # literal trip counts, unrolled (see ``variational.matvec4``)
-            v0 = z[base]
-            v1 = z[base + 1]
-            v2 = z[base + 2]
-            v3 = z[base + 3]
-            for i in range(4):
-                for l in range(4):
-                    Hs[n + k, i, l] = Hs[i, 0, l] * v0 + Hs[i, 1, l] * v1 + Hs[i, 2, l] * v2 + Hs[i, 3, l] * v3
-            continue
-        for i in range(n):
-            for l in range(n):
-                acc = 0.0
-                for j in range(n):
-                    acc += Hs[i, j, l] * z[base + j]
-                Hs[n + k, i, l] = acc
+            _tangent_hessian(Hs, z, 4, k)     # a literal size, which the compiler unrolls
+        else:
+            _tangent_hessian(Hs, z, n, k)
     if need_div:
         for k in range(n):
             acc = 0.0
@@ -197,18 +196,9 @@ def coupled_solve(n, m, exact, need_div, Minv, tmp, x, hg, g, Hs):
     for k in range(m):
         base = n + k * n
         if exact:
-            if n == 4:
-                y0, y1, y2, y3 = matvec4(Hs[n + k], x, 0)
-                x[base] += y0
-                x[base + 1] += y1
-                x[base + 2] += y2
-                x[base + 3] += y3
-            else:
-                for r in range(n):
-                    acc = 0.0
-                    for l in range(n):
-                        acc += Hs[n + k, r, l] * x[l]
-                    x[base + r] += acc
+            matvec(Hs[n + k], n, x, 0, tmp, 0, tmp)
+            for r in range(n):
+                x[base + r] += tmp[r]
         apply_inverse(Minv, n, x, base, tmp)
     acc = x[last]
     if exact and need_div:
