@@ -535,7 +535,9 @@ def test_rodas5p_packed_arrays_are_the_published_coefficients():
     stage values), so the error estimate is u_8."""
     a6 = np.array([-7.502846399306121, 2.561846144803919, -11.627539656261098, -0.18268767659942256,
                    0.030198172008377946])
-    np.testing.assert_allclose(A5[5, :5], a6, rtol=1e-13)
+    # the round trip solves with Gamma: its rounding is relative to the row's largest entry
+    # (11.6), not to each entry (0.0302 comes back 3e-15 off with numpy 2.4)
+    np.testing.assert_allclose(A5[5, :5], a6, rtol=1e-13, atol=1e-13)
     np.testing.assert_allclose(A5[7], np.concatenate([a6, [1.0, 1.0, 0.0]]), rtol=1e-13, atol=1e-13)
     assert A5[S5 + 3, 0] == pytest.approx(147.12150275711716, rel=1e-13)    # C41
     assert A5[S5 + 7, 6] == pytest.approx(-9.48861652309627, rel=1e-12)     # C87
@@ -826,3 +828,17 @@ def test_tangent_tolerance_factor_loosens_the_tangent_control_alone():
     l1, l10 = (exponents_from_run(r).values[0] for r in (one, ten))
     assert abs(l1 - l10) < 1e-6, (l1, l10)
     assert ten.stats["n_steps"] < 0.95 * one.stats["n_steps"], (one.stats, ten.stats)
+
+
+@pytest.mark.parametrize("method", ["dp5", "switch", "rodas5p"])
+def test_loose_tolerance_keeps_lambda1_on_a_sticking_cycle(method):
+    """At rtol 1e-2 the tangent tolerance would be 0.1 (10 rtol), and DP5's steps through a
+    stick, at the edge of its stability region, let the tangent vector carry a growing parasitic
+    component whose growth entered lambda1: 45 instead of 0.001 on Fig. 7 over 2000 time units,
+    for DP5 and for the switch that took those steps. The tangent tolerance is capped at
+    ``control.TANGENT_TOL_MAX`` (1e-4), and lambda1 stays within a few standard errors of the
+    tight run's (docs/defaults.md)."""
+    T = 300.0
+    ref = exponents_from_run(_run(FIG7, "switch", 1e-9, T)).values[0]
+    loose = exponents_from_run(_run(FIG7, method, 1e-2, T)).values[0]
+    assert abs(loose - ref) < 0.01, (method, loose, ref)

@@ -8,7 +8,8 @@ integrated far outside their stability region and lambda1 comes out wrong by ord
 magnitude (SPEC, numerical pitfalls).
 
 The tangent components (index >= n_state) have their own tolerances, rtol_t and atol_t =
-max(atol, rtol_t), rtol_t = rtol x ``Settings.tangent_tol_factor`` (default 10): after each
+max(atol, rtol_t), rtol_t = rtol x ``Settings.tangent_tol_factor`` (default 10), both at most
+``TANGENT_TOL_MAX`` (below): after each
 re-orthonormalisation a tangent vector has norm 1, and what log r_kk needs is its error
 relative to that norm, not each small component (those along the contracting directions) to
 the absolute accuracy of the state; and the exponents they give carry statistical errors of
@@ -16,6 +17,17 @@ the absolute accuracy of the state; and the exponents they give carry statistica
 what the averaging leaves. The state's atol asked 1e-10 of them, and with it Rodas5P took
 1.7-1.8x the steps on the sticking cases of benchmarks/stiff.py; a factor 10 looser than the
 state's rtol saves another 10-37% of the steps (docs/defaults.md).
+
+The cap: a tangent vector is never controlled more loosely than 1e-4, whatever rtol and atol
+ask of the state. While a mass sticks, an explicit method's steps sit at the edge of its
+stability region (|R(h lambda)| ~ 1 in the stiff direction), and the error norm lets the
+tangent vector carry a parasitic stiff component up to its tolerance; once that is 1e-3 or
+more, the component's growth by |R| > 1 per step enters log r_kk at the rate log|R| / h,
+h ~ 1e-4: DP5 gave lambda1 = 45 and 93 instead of 0.001 on Fig. 7 at rtol 1e-2 (tangent
+tolerance 0.1), 0.24 instead of 0.0025 on the Fig. 28 line at rtol 3e-3, and the switch took
+those DP5 steps too; with the cap every run of DP5, Rodas5P and the switch at rtol 1e-2..1e-3
+there is within 6e-4 of the reference (standard errors 1e-3..3e-3; docs/defaults.md). Below
+rtol = 1e-5 (the default is 1e-8) the cap changes nothing.
 
 The step factor after an accepted step is the smaller of the PI factor (Gustafsson 1991, as in
 DOPRI5) and Gustafsson's predictive factor (1994, as in RADAU5), which follows a trend in the
@@ -31,15 +43,17 @@ SAFETY = 0.9
 FAC_MIN = 0.2       # largest shrink per step
 FAC_MAX = 10.0      # largest growth per step
 PI_BETA = 0.04      # Gustafsson's PI term as in DOPRI5
+TANGENT_TOL_MAX = 1e-4   # the tangent vectors' rtol_t and atol_t never exceed this (above)
 
 
 @nb.njit(cache=True, _nrt=False, inline="always")
 def error_norm(err_vec, z_old, z_new, n_controlled, rtol, atol, n_state, rtol_t):
     """The weighted RMS norm over the first n_controlled components: the first n_state of
-    them (the state) with (atol, rtol), the rest (tangent vectors) with rtol_t and atol_t =
-    max(atol, rtol_t)."""
+    them (the state) with (atol, rtol), the rest (tangent vectors) with min(rtol_t, cap) and
+    atol_t = min(max(atol, rtol_t), cap), cap = TANGENT_TOL_MAX."""
     s = 0.0
-    atol_t = max(atol, rtol_t)
+    rtol_t = min(rtol_t, TANGENT_TOL_MAX)
+    atol_t = min(max(atol, rtol_t), TANGENT_TOL_MAX)
     for i in range(n_controlled):
         if i < n_state:
             sc = atol + rtol * max(abs(z_old[i]), abs(z_new[i]))

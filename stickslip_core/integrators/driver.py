@@ -34,9 +34,12 @@ _EPS_T = 4.0 * 2.220446049250313e-16
 _H_TINY = 1e-300
 
 
-@nb.njit(cache=True, _nrt=False)
-def _initial_step(sid, p, z, K0, n, q, rtol, atol, hmax, work, f1):
-    """Starting step of Hairer et al. (1993, II.4) from the state part."""
+@nb.njit(cache=True, _nrt=False, inline="always")
+def euler_probe(z, K0, n, rtol, atol, hmax, work):
+    """First half of the starting step of Hairer et al. (1993, II.4), from the state part:
+    returns (h0, d1), h0 = 0.01 |x| / |f| (norms weighted as the error norm's state part),
+    and sets work[:n] = z + h0 f, where the caller evaluates f1 for ``starting_step``.
+    h0 <= 0 when |x| or |f| is not finite (no probe to make)."""
     d0 = 0.0
     d1 = 0.0
     for i in range(n):
@@ -46,14 +49,18 @@ def _initial_step(sid, p, z, K0, n, q, rtol, atol, hmax, work, f1):
     d0 = math.sqrt(d0 / n)
     d1 = math.sqrt(d1 / n)
     if not (math.isfinite(d0) and math.isfinite(d1)):
-        # f(x0) (or x0) is not finite in float64: any positive step will do, the first step
-        # is then non-finite and the driver's rejections end the run with status nonfinite.
-        return min(1e-6, hmax)
+        return -1.0, d1
     h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
     h0 = min(h0, hmax)
     for i in range(n):
         work[i] = z[i] + h0 * K0[i]
-    sysk.rhs(sid, work[:n], p, f1)
+    return h0, d1
+
+
+@nb.njit(cache=True, _nrt=False, inline="always")
+def starting_step(z, K0, f1, h0, d1, n, q, rtol, atol, hmax):
+    """Second half (Hairer et al. 1993, II.4): d2 = |f1 - f| / h0 estimates the second
+    derivative, and h = min(100 h0, (0.01 / max(d1, d2))^(1/q), hmax)."""
     d2 = 0.0
     for i in range(n):
         sc = atol + rtol * abs(z[i])
@@ -66,6 +73,18 @@ def _initial_step(sid, p, z, K0, n, q, rtol, atol, hmax, work, f1):
     else:
         h1 = (0.01 / max(d1, d2)) ** (1.0 / q)
     return min(100.0 * h0, h1, hmax)
+
+
+@nb.njit(cache=True, _nrt=False)
+def _initial_step(sid, p, z, K0, n, q, rtol, atol, hmax, work, f1):
+    """Starting step of Hairer et al. (1993, II.4) from the state part."""
+    h0, d1 = euler_probe(z, K0, n, rtol, atol, hmax, work)
+    if not h0 > 0.0:
+        # f(x0) (or x0) is not finite in float64: any positive step will do, the first step
+        # is then non-finite and the driver's rejections end the run with status nonfinite.
+        return min(1e-6, hmax)
+    sysk.rhs(sid, work[:n], p, f1)
+    return starting_step(z, K0, f1, h0, d1, n, q, rtol, atol, hmax)
 
 
 @nb.njit(cache=True, _nrt=False)

@@ -74,7 +74,7 @@ from ..systems import stickslip_exact as sx
 from . import layout as L
 from .control import error_norm, pi_factor, predictive_factor
 from .dense import dense_component, dense_state
-from .driver import _EPS_T, _H_TINY, _locate, _sections, orthonormalise, start_status
+from .driver import _EPS_T, _H_TINY, _locate, _sections, euler_probe, orthonormalise, start_status, starting_step
 from .erk import begin_step, end_step, scatter_stage, stage_argument
 from .tableaus import DP5
 from .variational import tangent_rhs
@@ -370,6 +370,16 @@ def infer_mode(x, p, mode):
 
 # ----------------------------------------------------------------------------- the loop
 
+@nb.njit(cache=True, _nrt=False)
+def _mode_starting_step(p, mode, z, K, n, q, rtol, atol, hmax, xw, f):
+    """``driver``'s starting step (Hairer et al. 1993, II.4) with the mode's field; K[0] = F(z)."""
+    h0, d1 = euler_probe(z, K[0], n, rtol, atol, hmax, xw)
+    if not h0 > 0.0:
+        return min(1e-6, hmax)
+    sx.rhs(xw, p, mode, f)
+    return starting_step(z, K[0], f, h0, d1, n, q, rtol, atol, hmax)
+
+
 @nb.njit(cache=True)
 def _advance(A, b, e, P, q, p, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats, cstate):
     """Allocate the work arrays and run ``_loop`` on them."""
@@ -442,15 +452,8 @@ def _loop(A, b, e, P, q, p, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats,
     if not h > 0.0:
         h = cfg[L.H_INIT]
         if not h > 0.0:
-            # Hairer et al. (1993, II.4) first guess from the state part: h = 0.01 |x| / |f|.
-            d0 = 0.0
-            d1 = 0.0
-            for r in range(n):
-                sc = atol + rtol * abs(z[r])
-                d0 += (z[r] / sc) ** 2
-                d1 += (K[0, r] / sc) ** 2
-            h = 1e-6 if (d0 < 1e-10 * n or d1 < 1e-10 * n) else 0.01 * math.sqrt(d0 / d1)
-            h = min(h, hmax)
+            h = _mode_starting_step(p, mode, z, K, n, q, rtol, atol, hmax, xw, f)
+            n_rhs += 1
     err_old = cstate[L.C_ERR_OLD] if cstate[L.C_ERR_OLD] > 0.0 else 1e-4
     h_acc = cstate[L.C_H_ACC]            # the last accepted step in this mode (0: none)
     err_acc = cstate[L.C_ERR_ACC]
@@ -551,7 +554,9 @@ def _loop(A, b, e, P, q, p, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats,
         if big > escape:
             status = L.ESCAPED
             break
+        released = False
         if th <= 1.0:
+            n_stuck = _n_stuck(mode)
             for i in range(sx.N_CONTACTS):
                 if hit[i]:
                     if mode[i] == sx.STICK:
@@ -559,6 +564,7 @@ def _loop(A, b, e, P, q, p, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats,
                     else:
                         live = _arrive(i, p, z, n, m, mode, live, accumulate, acc)
             live = _settle(p, z, n, m, mode, live, accumulate, acc, f)
+            released = _n_stuck(mode) < n_stuck
             if live > 0 and not orthonormalise(z, n, live, acc, accumulate):
                 status = L.NONFINITE
                 break
@@ -573,6 +579,13 @@ def _loop(A, b, e, P, q, p, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats,
                 break
             tangent_rhs(J, z, n, m, K[0])            # J is the Jacobian at z (last stage)
         h = h_try * fac if not final else max(h, h_try * fac)
+        if released:
+            # The step the stuck mode grew to is no guide to the slip that starts at rest
+            # relative to the belt and accelerates away at up to gamma limit / xi: a fresh
+            # starting step in the new mode (one evaluation) instead of the one to three
+            # rejections that used to follow every release (Figs. 7, 17: 7-20% fewer attempts).
+            h = min(h, _mode_starting_step(p, mode, z, K, n, q, rtol, atol, hmax, xw, f))
+            n_rhs += 1
     if accumulate:
         acc[L.ACC_TRACE] += z[N - 1]
         for j in range(live, m):
