@@ -321,6 +321,17 @@ def test_a_stick_in_the_transient_only_does_not_collapse_the_spectrum():
     assert np.all(pr0.exponents[2:] == -np.inf) and np.all(np.isfinite(pr0.exponents[:2]))
 
 
+@pytest.mark.parametrize("params, x0, bound", [(FIG7, FIG7_X0, 0.035), (FIG17, FIG17_X0, 0.02)])
+def test_few_steps_are_rejected_after_releases(params, x0, bound):
+    """A release starts a slip that accelerates away from the belt speed at up to gamma limit /
+    xi (25 on Fig. 17), from a state the stuck mode's long steps reached: the step that mode had
+    grown to was rejected one to three times after every release (rejections 4.9% of the steps on
+    Fig. 7 and 2.9% on Fig. 17 over 2000 time units at rtol 1e-8); a fresh starting step in the
+    new mode takes that to 2.4% and 1.1%."""
+    run = _exact(params, x0, _settings(2000.0, m=1, rtol=1e-8))
+    assert run.stats["n_rejected"] < bound * run.stats["n_steps"], run.stats
+
+
 def test_max_steps_bounds_the_loop():
     run = run_orbit("stickslip_exact", FIG7, FIG7_X0, replace(_settings(1e6, m=4, rtol=1e-8), max_steps=500))
     assert run.status == "max_steps" and run.stats["n_steps"] == 500

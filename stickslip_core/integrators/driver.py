@@ -181,7 +181,12 @@ def _sections(k, c, direction, t, h, z0, z1, K, s, P, n, poinc, stats):
 # accepted steps that call for it, an explicit run moves to the Rosenbrock method where h |lambda|
 # exceeds TO_STIFF (DP5's real stability interval ends at 3.3), and a Rosenbrock run moves back where
 # h rho(J) stays below TO_EXPLICIT, a step the explicit method takes stably at a third of the cost.
-TO_STIFF = 3.0
+# TO_STIFF is 2, not 3: where a mass creeps (|w| a few 1/eps) DP5 ran at h |lambda| = 1.5..3 with its
+# estimate just under 3 (40k of the 75k DP5 steps on the Fig. 28 line at gamma 0.25, rtol 1e-6),
+# held there by stability while Rosenbrock steps are several times longer: at 2 that point takes
+# 0.81x the CPU time at rtol 1e-8 (340k instead of 500k steps), the other sticking cases of
+# benchmarks/stiff.py 0.94-1.00x (side by side in one process, medians of three runs).
+TO_STIFF = 2.0
 TO_EXPLICIT = 1.5
 SWITCH_AFTER = 3
 
