@@ -24,10 +24,13 @@ by about 2 sqrt(2 gamma / (pi eps)), and does not truly stick), not by integrati
 A second table compares the two at equal accuracy as approximations of dry friction: the
 smoothed run at the tightest tolerance differs from the exact reference by the model error of
 eps (lambda1 and the first 20 Poincare points); the exact model is run at each of
-``--loose-rtols`` too (default 1e-4..1e-7), and the speed-up there is CPU(dp5, smoothed, tightest
-rtol) / CPU(cheapest exact run whose lambda1 and Poincare differences from the reference are both
-not larger than the smoothed run's). The exact runs are timed as the median of ``--repeats``
-runs (default 5: they take milliseconds), the smoothed ones of ``--dp5-repeats`` (default 3): the
+``--loose-rtols`` too (default 1e-3..1e-7), each with the largest steps of ``--loose-h-max``
+(default 0.1, the settings' default, and 1: the exact model's stick times and transitions are
+events, so h_max only caps its steps while a mass slips, which at loose tolerances it does on
+Figs. 17 and 18), and the speed-up there is CPU(dp5, smoothed, tightest rtol) / CPU(cheapest
+exact run whose lambda1 and Poincare differences from the reference are both not larger than
+the smoothed run's). The exact runs are timed as the median of ``--repeats`` runs (default 5:
+they take milliseconds), the smoothed ones of ``--dp5-repeats`` (default 3): the
 machine's speed drifts by 10-30% over minutes, which a single run of each would put into the ratio.
 
 Prints the tables and writes ``benchmarks/out/exact.csv`` (and ``exact_accuracy.csv``). Run from the repository root:
@@ -58,9 +61,9 @@ CASES = {
 }
 
 
-def _settings(method, T, rtol):
+def _settings(method, T, rtol, h_max=0.1):
     return Settings(method=method, rtol=rtol, atol=rtol * 1e-2, transient=0.0, time=T, exponents=1,
-                    n_history=20, n_batches=10, max_steps=2_000_000_000)
+                    n_history=20, n_batches=10, max_steps=2_000_000_000, h_max=h_max)
 
 
 def _timed(system, params, x0, settings, repeats=1):
@@ -87,8 +90,10 @@ def main(argv=None):
     ap.add_argument("--time", type=float, default=2000.0)
     ap.add_argument("--eps", type=float, default=1e3)
     ap.add_argument("--rtols", default="1e-8,1e-6", help="tolerances (both models), comma-separated")
-    ap.add_argument("--loose-rtols", default="1e-4,1e-5,1e-6,1e-7",
+    ap.add_argument("--loose-rtols", default="1e-3,1e-4,1e-5,1e-6,1e-7",
                     help="further tolerances of the exact model for the equal-accuracy table")
+    ap.add_argument("--loose-h-max", default="0.1,1",
+                    help="largest steps of the exact model for the equal-accuracy table (0.1 is the default)")
     ap.add_argument("--repeats", type=int, default=5, help="runs per exact-model timing (median)")
     ap.add_argument("--dp5-repeats", type=int, default=3, help="runs per smoothed-model timing (median)")
     ap.add_argument("--cases", default=",".join(CASES))
@@ -103,6 +108,8 @@ def main(argv=None):
     compute_point("stickslip", dict(p0, eps=args.eps), x0, _settings("dp5", 0.01, rtols[0]))
 
     loose = sorted({float(r) for r in args.loose_rtols.split(",") if r} | set(rtols), reverse=True)
+    h_maxes = [float(h) for h in args.loose_h_max.split(",") if h]
+    default_h_max = Settings().h_max
     rows, acc_rows = [], []
     for name in names:
         params, x0 = CASES[name]
@@ -110,7 +117,7 @@ def main(argv=None):
         exact_runs = {}
         for rtol in rtols:
             ex, t_ex, c_ex = _timed("stickslip_exact", params, x0, _settings("exact", args.time, rtol), args.repeats)
-            exact_runs[rtol] = (ex, c_ex)
+            exact_runs[rtol, default_h_max] = (ex, c_ex)
             sm, t_sm, c_sm = _timed("stickslip", dict(params, eps=args.eps), x0, _settings("dp5", args.time, rtol),
                                     args.dp5_repeats)
             if rtol == min(rtols):
@@ -133,17 +140,18 @@ def main(argv=None):
 
         # Equal accuracy as an approximation of dry friction (the exact reference).
         for rtol in loose:
-            if rtol not in exact_runs:
-                ex, _, c_ex = _timed("stickslip_exact", params, x0, _settings("exact", args.time, rtol), args.repeats)
-                exact_runs[rtol] = (ex, c_ex)
+            for h_max in h_maxes:
+                if (rtol, h_max) not in exact_runs:
+                    ex, _, c_ex = _timed("stickslip_exact", params, x0, _settings("exact", args.time, rtol, h_max),
+                                         args.repeats)
+                    exact_runs[rtol, h_max] = (ex, c_ex)
         sm, c_sm, sm_rtol = smooth
         sm_l1 = abs(float(sm.exponents[0]) - float(ref.exponents[0]))
         sm_pc = _poincare_diff(sm, ref)
-        for rtol in loose:
-            ex, c_ex = exact_runs[rtol]
+        for (rtol, h_max), (ex, c_ex) in sorted(exact_runs.items(), key=lambda kv: (kv[0][1], -kv[0][0])):
             l1 = abs(float(ex.exponents[0]) - float(ref.exponents[0]))
             pc = _poincare_diff(ex, ref)
-            acc_rows.append(dict(case=name, exact_rtol=rtol, exact_cpu_s=c_ex, exact_steps=ex.n_steps,
+            acc_rows.append(dict(case=name, exact_rtol=rtol, exact_h_max=h_max, exact_cpu_s=c_ex, exact_steps=ex.n_steps,
                                  exact_lambda1_err=l1, exact_poincare_err=pc, smooth_rtol=sm_rtol, smooth_cpu_s=c_sm,
                                  smooth_lambda1_err=sm_l1, smooth_poincare_err=sm_pc,
                                  as_accurate=bool(l1 <= sm_l1 and pc <= sm_pc), speedup_cpu=c_sm / c_ex))
@@ -172,15 +180,15 @@ def main(argv=None):
         print(f"{name:6} {label:>22} {r0['smooth_cpu_s']:7.3f} {'':>8} "
               f"{r0['smooth_lambda1_err']:8.1e} {r0['smooth_poincare_err']:8.1e}")
         for r in sel:
-            label = "exact " + format(r["exact_rtol"], ".0e")
+            label = f"exact {r['exact_rtol']:.0e} h_max {r['exact_h_max']:g}"
             verdict = "yes" if r["as_accurate"] else "no"
             print(f"{'':6} {label:>22} {r['exact_cpu_s']:7.4f} {r['exact_steps']:8d} {r['exact_lambda1_err']:8.1e} "
                   f"{r['exact_poincare_err']:8.1e} {verdict:>11} {r['speedup_cpu']:6.0f}")
         ok = [r for r in sel if r["as_accurate"]]
         if ok:
             best = min(ok, key=lambda r: r["exact_cpu_s"])
-            print(f"{'':6} cheapest as accurate: exact at rtol {best['exact_rtol']:.0e}, "
-                  f"{best['speedup_cpu']:.0f}x cpu")
+            print(f"{'':6} cheapest as accurate: exact at rtol {best['exact_rtol']:.0e}, h_max "
+                  f"{best['exact_h_max']:g}, {best['speedup_cpu']:.0f}x cpu")
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     for path, table in ((out, rows), (out.with_name(out.stem + "_accuracy.csv"), acc_rows)):
