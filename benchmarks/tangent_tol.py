@@ -2,7 +2,8 @@
 ``Settings.tangent_tol_factor``.
 
 The error norm controls the tangent vectors with rtol_t = rtol x factor and atol_t =
-max(atol, rtol_t) (``integrators.control``); the state keeps rtol and atol. For each factor
+max(atol, rtol_t), both at most ``control.TANGENT_TOL_MAX`` = 1e-4 (``integrators.control``; the
+cap does not bind at rtol 1e-8); the state keeps rtol and atol. For each factor
 of ``--factors`` (default 1, 10, 100; 10 is the default) it runs, at the default rtol 1e-8 /
 atol 1e-10:
 
