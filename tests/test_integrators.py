@@ -139,7 +139,7 @@ def test_every_method_is_registered_with_a_summary():
 
 def test_predictive_factor_extrapolates_a_geometric_error_growth():
     """Gustafsson's predictive factor: with the error growing by r per step at a constant h, the
-    proposed step makes the next error SAFETY^-q x 1 if the trend goes on (the PI factor would
+    proposed step makes the next error SAFETY^q (< 1) if the trend goes on (the PI factor would
     propose as if it stayed); at a steady error it is the plain I-controller."""
     q = 5.0
     for r in (1.0, 3.0, 10.0):

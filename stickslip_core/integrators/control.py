@@ -27,8 +27,9 @@ h ~ 1e-4: DP5 gave lambda1 = 45 and 93 instead of 0.001 on Fig. 7 at rtol 1e-2 (
 tolerance 0.1), 0.24 instead of 0.0025 on the Fig. 28 line at rtol 3e-3, and the switch took
 those DP5 steps too; with the cap the runs of DP5, Rodas5P and the switch at rtol 1e-2..1e-3
 there are within 2e-3 of the reference, the statistical error of lambda1 over those 2000 time
-units (DP5 at rtol 1e-2 on Fig. 7: 5e-3, its state 7e-3 off; docs/defaults.md). Below rtol =
-1e-5 (the default is 1e-8) the cap changes nothing.
+units (DP5 at rtol 1e-2 on Fig. 7: 5e-3, its state 7e-3 off; docs/defaults.md). With the
+default factor 10 and atol <= 1e-4, the cap changes nothing below rtol = 1e-5 (the default rtol
+is 1e-8); a factor 100 meets it from rtol 1e-6.
 
 The step factor after an accepted step is the smaller of the PI factor (Gustafsson 1991, as in
 DOPRI5) and Gustafsson's predictive factor (1994, as in RADAU5), which follows a trend in the

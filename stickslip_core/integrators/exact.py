@@ -397,14 +397,15 @@ def _advance(A, b, e, P, q, p, cfg, icfg, z, t0, t1, accumulate, acc, poinc, sta
     f = np.empty(n)
     mode = np.zeros(sx.N_CONTACTS, dtype=np.int64)
     hit = np.zeros(sx.N_CONTACTS, dtype=np.bool_)
+    was_stuck = np.zeros(sx.N_CONTACTS, dtype=np.bool_)
     th_c = np.empty(sx.N_CONTACTS)
     return _loop(A, b, e, P, q, p, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats, cstate,
-                 K, Psub, z_new, Z, z_ev, err, J, xw, f, mode, hit, th_c)
+                 K, Psub, z_new, Z, z_ev, err, J, xw, f, mode, hit, was_stuck, th_c)
 
 
 @nb.njit(cache=True, _nrt=False)
 def _loop(A, b, e, P, q, p, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats, cstate,
-          K, Psub, z_new, Z, z_ev, err, J, xw, f, mode, hit, th_c):
+          K, Psub, z_new, Z, z_ev, err, J, xw, f, mode, hit, was_stuck, th_c):
     """The event-driven loop on the work arrays of ``_advance``, compiled without reference
     counting as ``driver._advance`` is (everything it calls too)."""
     n = _N_STATE
@@ -421,6 +422,7 @@ def _loop(A, b, e, P, q, p, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats,
     s = b.size
     N = z.size
     n_rhs = 0
+    n_probe = 0
 
     # Live tangent vectors are the leading nonzero ones; dead (collapsed) ones are zero.
     live = 0
@@ -453,7 +455,7 @@ def _loop(A, b, e, P, q, p, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats,
         h = cfg[L.H_INIT]
         if not h > 0.0:
             h = _mode_starting_step(p, mode, z, K, n, q, rtol, atol, hmax, xw, f)
-            n_rhs += 1
+            n_probe += 1
     err_old = cstate[L.C_ERR_OLD] if cstate[L.C_ERR_OLD] > 0.0 else 1e-4
     h_acc = cstate[L.C_H_ACC]            # the last accepted step in this mode (0: none)
     err_acc = cstate[L.C_ERR_ACC]
@@ -556,7 +558,8 @@ def _loop(A, b, e, P, q, p, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats,
             break
         released = False
         if th <= 1.0:
-            n_stuck = _n_stuck(mode)
+            for i in range(sx.N_CONTACTS):
+                was_stuck[i] = mode[i] == sx.STICK
             for i in range(sx.N_CONTACTS):
                 if hit[i]:
                     if mode[i] == sx.STICK:
@@ -564,7 +567,8 @@ def _loop(A, b, e, P, q, p, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats,
                     else:
                         live = _arrive(i, p, z, n, m, mode, live, accumulate, acc)
             live = _settle(p, z, n, m, mode, live, accumulate, acc, f)
-            released = _n_stuck(mode) < n_stuck
+            for i in range(sx.N_CONTACTS):
+                released = released or (was_stuck[i] and mode[i] != sx.STICK)
             if live > 0 and not orthonormalise(z, n, live, acc, accumulate):
                 status = L.NONFINITE
                 break
@@ -585,7 +589,7 @@ def _loop(A, b, e, P, q, p, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats,
             # starting step in the new mode (one evaluation) instead of the one to three
             # rejections that used to follow every release (Figs. 7, 17: 7-20% fewer attempts).
             h = min(h, _mode_starting_step(p, mode, z, K, n, q, rtol, atol, hmax, xw, f))
-            n_rhs += 1
+            n_probe += 1
     if accumulate:
         acc[L.ACC_TRACE] += z[N - 1]
         for j in range(live, m):
@@ -594,7 +598,7 @@ def _loop(A, b, e, P, q, p, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats,
     cstate[L.C_ERR_OLD] = err_old
     cstate[L.C_H_ACC] = h_acc
     cstate[L.C_ERR_ACC] = err_acc
-    stats[L.N_RHS] += n_rhs
+    stats[L.N_RHS] += n_rhs + n_probe    # a starting step's probe evaluates the field alone
     stats[L.N_JAC] += n_rhs
     return status, t
 

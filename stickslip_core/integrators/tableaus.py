@@ -145,7 +145,8 @@ class RosenbrockTableau:
         y(t0 + theta h) = (1 - theta) y0 + theta [y1 + (1 - theta) sum_r theta^(r-1) D_r],
         D_r = sum_j H_rj u_j,
 
-    which ``dense.dense_component`` evaluates unchanged: the step leaves (y1 - y0)/h in K[1]
+    which ``dense.dense_component`` evaluates unchanged: ``rosenbrock.dense_rows`` (called by
+    the driver only on a step the section may cross) leaves the state's (y1 - y0)/h in K[1]
     and D_r/h in K[1 + r], and ``P`` ((q + 2) x (q + 1), rows K[0..q+1]) holds the
     polynomials theta and theta^r - theta^(r+1). Without ``dense``, ``P`` is empty (cubic
     Hermite, of the method's local order for order <= 3).
