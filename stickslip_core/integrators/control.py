@@ -23,9 +23,9 @@ ask of the state. While a mass sticks, an explicit method's steps sit at the edg
 stability region (|R(h lambda)| ~ 1 in the stiff direction), and the error norm lets the
 tangent vector carry a parasitic stiff component up to its tolerance; once that is 1e-3 or
 more, the component's growth by |R| > 1 per step enters log r_kk at the rate log|R| / h,
-h ~ 1e-4: DP5 gave lambda1 = 45 and 93 instead of 0.001 on Fig. 7 at rtol 1e-2 (tangent
-tolerance 0.1), 0.24 instead of 0.0025 on the Fig. 28 line at rtol 3e-3, and the switch took
-those DP5 steps too; with the cap the runs of DP5, Rodas5P and the switch at rtol 1e-2..1e-3
+h ~ 1e-4: DP5 gave lambda1 = 93 and the switch, which took those DP5 steps, 46 instead of
+0.001 on Fig. 7 at rtol 1e-2 (tangent tolerance 0.1), and 0.24 instead of 0.0025 on the Fig. 28
+line at rtol 3e-3; with the cap the runs of DP5, Rodas5P and the switch at rtol 1e-2..1e-3
 there are within 2e-3 of the reference, the statistical error of lambda1 over those 2000 time
 units (DP5 at rtol 1e-2 on Fig. 7: 5e-3, its state 7e-3 off; docs/defaults.md). With the
 default factor 10 and atol <= 1e-4, the cap changes nothing below rtol = 1e-5 (the default rtol
