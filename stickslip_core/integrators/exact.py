@@ -74,7 +74,8 @@ from ..systems import stickslip_exact as sx
 from . import layout as L
 from .control import error_norm, pi_factor, predictive_factor
 from .dense import dense_component, dense_state
-from .driver import _EPS_T, _H_TINY, _locate, _sections, euler_probe, orthonormalise, start_status, starting_step
+from .driver import (_EPS_T, _H_TINY, _locate, _sections, euler_probe, orthonormalise, section_may_cross,
+                     start_status, starting_step)
 from .erk import begin_step, end_step, scatter_stage, stage_argument
 from .tableaus import DP5
 from .variational import tangent_rhs
@@ -537,7 +538,8 @@ def _loop(A, b, e, P, q, p, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats,
                 z[r] = z_ev[r]
         else:
             dt = h_try
-            if sec_k >= 0 and accumulate:
+            # the test inlined: _sections does nothing on a step that cannot cross (most steps)
+            if sec_k >= 0 and accumulate and section_may_cross(sec_k, sec_c, z, z_new, K, s):
                 _sections(sec_k, sec_c, sec_dir, t, h_try, z, z_new, K, s, P, n, poinc, stats)
             t_next = t1 if final else t + h_try
             for r in range(N):
