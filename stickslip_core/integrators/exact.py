@@ -589,7 +589,8 @@ def _loop(A, b, e, P, q, p, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats,
             # The step the stuck mode grew to is no guide to the slip that starts at rest
             # relative to the belt and accelerates away at up to gamma limit / xi: a fresh
             # starting step in the new mode (one evaluation) instead of the one to three
-            # rejections that used to follow every release (Figs. 7, 17: 7-20% fewer attempts).
+            # rejections that used to follow every release (rejections at rtol 1e-8, 2000 time
+            # units: Fig. 7 4.9 -> 2.4% of the steps, Fig. 17 2.9 -> 1.1%).
             h = min(h, _mode_starting_step(p, mode, z, K, n, q, rtol, atol, hmax, xw, f))
             n_probe += 1
     if accumulate:
