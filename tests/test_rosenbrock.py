@@ -834,8 +834,8 @@ def test_tangent_tolerance_factor_loosens_the_tangent_control_alone():
 def test_loose_tolerance_keeps_lambda1_on_a_sticking_cycle(method):
     """At rtol 1e-2 the tangent tolerance would be 0.1 (10 rtol), and DP5's steps through a
     stick, at the edge of its stability region, let the tangent vector carry a growing parasitic
-    component whose growth entered lambda1: 45 instead of 0.001 on Fig. 7 over 2000 time units,
-    for DP5 and for the switch that took those steps. The tangent tolerance is capped at
+    component whose growth entered lambda1: 93 (DP5) and 46 (the switch, which took those DP5
+    steps) instead of 0.001 on Fig. 7 over 2000 time units. The tangent tolerance is capped at
     ``control.TANGENT_TOL_MAX`` (1e-4), and lambda1 stays within a few standard errors of the
     tight run's (docs/defaults.md)."""
     T = 300.0

@@ -398,15 +398,14 @@ def _advance(A, b, e, P, q, p, cfg, icfg, z, t0, t1, accumulate, acc, poinc, sta
     f = np.empty(n)
     mode = np.zeros(sx.N_CONTACTS, dtype=np.int64)
     hit = np.zeros(sx.N_CONTACTS, dtype=np.bool_)
-    was_stuck = np.zeros(sx.N_CONTACTS, dtype=np.bool_)
     th_c = np.empty(sx.N_CONTACTS)
     return _loop(A, b, e, P, q, p, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats, cstate,
-                 K, Psub, z_new, Z, z_ev, err, J, xw, f, mode, hit, was_stuck, th_c)
+                 K, Psub, z_new, Z, z_ev, err, J, xw, f, mode, hit, th_c)
 
 
 @nb.njit(cache=True, _nrt=False)
 def _loop(A, b, e, P, q, p, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats, cstate,
-          K, Psub, z_new, Z, z_ev, err, J, xw, f, mode, hit, was_stuck, th_c):
+          K, Psub, z_new, Z, z_ev, err, J, xw, f, mode, hit, th_c):
     """The event-driven loop on the work arrays of ``_advance``, compiled without reference
     counting as ``driver._advance`` is (everything it calls too)."""
     n = _N_STATE
@@ -538,7 +537,7 @@ def _loop(A, b, e, P, q, p, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats,
                 z[r] = z_ev[r]
         else:
             dt = h_try
-            # the test inlined: _sections does nothing on a step that cannot cross (most steps)
+            # the cheap test first: _sections does nothing on a step that cannot cross (most steps)
             if sec_k >= 0 and accumulate and section_may_cross(sec_k, sec_c, z, z_new, K, s):
                 _sections(sec_k, sec_c, sec_dir, t, h_try, z, z_new, K, s, P, n, poinc, stats)
             t_next = t1 if final else t + h_try
@@ -560,8 +559,10 @@ def _loop(A, b, e, P, q, p, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats,
             break
         released = False
         if th <= 1.0:
+            stuck_before = 0                     # bit i: contact i stuck before the transition
             for i in range(sx.N_CONTACTS):
-                was_stuck[i] = mode[i] == sx.STICK
+                if mode[i] == sx.STICK:
+                    stuck_before |= 1 << i
             for i in range(sx.N_CONTACTS):
                 if hit[i]:
                     if mode[i] == sx.STICK:
@@ -570,7 +571,7 @@ def _loop(A, b, e, P, q, p, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats,
                         live = _arrive(i, p, z, n, m, mode, live, accumulate, acc)
             live = _settle(p, z, n, m, mode, live, accumulate, acc, f)
             for i in range(sx.N_CONTACTS):
-                released = released or (was_stuck[i] and mode[i] != sx.STICK)
+                released = released or ((stuck_before >> i) & 1 == 1 and mode[i] != sx.STICK)
             if live > 0 and not orthonormalise(z, n, live, acc, accumulate):
                 status = L.NONFINITE
                 break
