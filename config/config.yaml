@@ -10,7 +10,7 @@ mpi:
   launcher: mpiexec
   ranks: 2
 chunk_size: 128
-target_stderr: 0.01
+target_stderr: 0               # no fixed-error stop: each point averages until its regime is decided
 formats: [png, pdf]
 scenes:
   fig28:
@@ -33,5 +33,6 @@ scenes:
     figures: [chaos_map, regime_map, period_map]
     # 21 x 21 (step 0.1): holds Fig. 28's line xi2 = 0.7 from gamma 0.1 to 0.3.
     grid: {xi2: 21, gamma: 21}
-    settings: {transient: 300, time: 400, target_stderr: 0.01}
+    # each point averages from 200 up to 12800 time units, until its regime is decided (docs/regimes.md)
+    settings: {transient: 300, time: 200, max_time: 12800, n_batches: 20}
     chunk_size: 21                              # one row of the map per chunk

@@ -77,6 +77,12 @@ def _variables(m, M, n_mass, n_cross):
         Var("transversally_unstable", "i1", (), "1",
             "periodic in the section but lambda_max > 0 (saddle cycle)", 0, {"dtype": "bool"}),
         Var("n_crossings", "i8", (), "1", "section crossings after the transient (all counted)", 0),
+        Var("cycle_time", "f8", (), "1", "period in time of the Newton-confirmed cycle (nan: no cycle)", np.nan),
+        Var("cycle_point", "f8", ("state",), "1", "section point of the Newton-confirmed cycle", np.nan),
+        Var("floquet", "f8", ("multiplier",), "1",
+            "moduli of the cycle's nontrivial Floquet multipliers, descending (nan: no cycle)", np.nan),
+        Var("floquet_argument", "f8", ("multiplier",), "rad",
+            "arguments of the cycle's nontrivial Floquet multipliers, in the order of floquet", np.nan),
         Var("x_start", "f8", ("state",), "1", "state the point started from", np.nan),
         Var("x_final", "f8", ("state",), "1", "state at the end of the integration", np.nan),
         Var("averaged_time", "f8", (), "1", "averaging time actually integrated after the transient", np.nan),
@@ -120,7 +126,8 @@ class Layout:
         self.n_mass = sysm.n_contacts if scene.needs.stick_fraction else 0
         self.n_cross = scene.settings.max_poincare if scene.needs.poincare else 0
         self.variables = _variables(self.m, self.M, self.n_mass, self.n_cross)
-        self.extra_sizes = {"state": self.n, "exponent": self.M, "mass": self.n_mass, "crossing": self.n_cross}
+        self.extra_sizes = {"state": self.n, "multiplier": self.n - 1, "exponent": self.M, "mass": self.n_mass,
+                            "crossing": self.n_cross}
 
     def shape_of(self, var):
         return tuple(self.extra_sizes[d] for d in var.extra)
@@ -131,6 +138,7 @@ class Layout:
             "regime": result.regime_code, "period": result.period,
             "transversally_unstable": int(bool(result.transversally_unstable)),
             "n_crossings": result.n_crossings, "x_start": np.asarray(x_start, float),
+            **_cycle_record(result.cycle, self.n),
             "x_final": np.asarray(result.x_final, float), "averaged_time": result.averaged_time,
             "n_steps": result.n_steps, "wall_s": wall_s,
             "status": STATUS_CODE.get(result.status, STATUS_CODE["error"]),
@@ -161,6 +169,16 @@ class Layout:
             r["poincare"] = np.zeros((0, self.n))
             r["poincare_t"] = np.zeros(0)
         return r
+
+
+def _cycle_record(cycle, n):
+    """The confirmed cycle's variables (fill values when there is none)."""
+    if cycle is None:
+        return {"cycle_time": np.nan, "cycle_point": np.full(n, np.nan), "floquet": np.full(n - 1, np.nan),
+                "floquet_argument": np.full(n - 1, np.nan)}
+    mu = np.asarray(cycle.multipliers)
+    return {"cycle_time": float(cycle.time), "cycle_point": np.asarray(cycle.point, float),
+            "floquet": _pad(np.abs(mu), n - 1), "floquet_argument": _pad(np.angle(mu), n - 1)}
 
 
 def _pad(a, k):
@@ -353,6 +371,9 @@ def _extra_coords(f, layout, names):
     if "state" in names:
         v = _create(f, "state", ("state",), "str", data=np.array(layout.state_names, dtype=object))
         v.attrs.update(long_name="state component", units="1")
+    if "multiplier" in names:
+        v = _create(f, "multiplier", ("multiplier",), "i4", data=np.arange(1, layout.n, dtype=np.int32))
+        v.attrs.update(long_name="nontrivial Floquet multiplier number (1: largest modulus)", units="1")
     if "exponent" in names:
         v = _create(f, "exponent", ("exponent",), "i4", data=np.arange(1, layout.M + 1, dtype=np.int32))
         v.attrs.update(long_name="exponent number (1: largest)", units="1")
@@ -365,7 +386,8 @@ def _extra_coords(f, layout, names):
 
 
 def _used_extra(layout):
-    return [d for d in ("state", "exponent", "mass", "crossing") if any(d in v.extra for v in layout.variables)]
+    dims = ("state", "multiplier", "exponent", "mass", "crossing")
+    return [d for d in dims if any(d in v.extra for v in layout.variables)]
 
 
 def _stack(layout, records):

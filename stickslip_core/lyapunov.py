@@ -11,6 +11,7 @@ trajectory), which the sum of all n exponents must equal.
 from dataclasses import dataclass, replace
 
 import numpy as np
+from scipy.stats import t as student_t
 
 
 @dataclass
@@ -35,6 +36,12 @@ def batch_stderr(logs, times, n_batches):
     if not np.all(np.isfinite(rates)):
         return np.nan
     return float(np.std(rates, ddof=1) / np.sqrt(len(rates)))
+
+
+def quantile(settings):
+    """Student's t for the two-sided ``settings.confidence`` with n_batches - 1 degrees of
+    freedom: the half-width of an exponent's confidence interval in standard errors."""
+    return float(student_t.ppf(0.5 + 0.5 * settings.confidence, settings.n_batches - 1))
 
 
 def kaplan_yorke(exponents, complete=True, zero_band=None):
@@ -76,8 +83,7 @@ def exponents_from_run(run):
     order = np.argsort(-np.nan_to_num(values, nan=-np.inf, neginf=-np.inf), kind="stable")
     values, se, hist = values[order], se[order], hist[:, order]
     div = run.trace_integral / T if (m > 0 and T > 0) else float("nan")
-    from .regimes import zero_tolerance
-    band = [zero_tolerance(v) for v in se]
+    band = quantile(run.settings) * np.asarray(se, float)
     return Exponents(values, se, cum_t, hist, kaplan_yorke(values, complete=(m == n), zero_band=band), div)
 
 

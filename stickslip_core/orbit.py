@@ -8,6 +8,7 @@ exponents, stopping once lambda1's standard error reaches a target or once the o
 found periodic, and a wall-clock limit per point.
 """
 import functools
+import math
 import time as _time
 from dataclasses import dataclass, field
 
@@ -16,6 +17,8 @@ import numpy as np
 from .errors import InputError
 from .integrators import METHODS, layout as L, tableau_arrays
 from .integrators.driver import advance, advance_switching
+from .integrators.exact import advance_exact
+from .lyapunov import batch_stderr
 from .sections import Section
 from .settings import Settings
 from .systems import get_system
@@ -34,6 +37,7 @@ class OrbitRun:
     x_final: np.ndarray = None
     seg_time: np.ndarray = None      # (k,) averaged time of each completed segment
     seg_logs: np.ndarray = None      # (k, m) sum of log r_kk in each segment
+    samples: np.ndarray = None       # (k, n) the state every SAMPLE_DT of the averaging time
     trace_integral: float = 0.0
     averaged_time: float = 0.0
     stick_time: np.ndarray = None    # (n_contacts,)
@@ -45,6 +49,10 @@ class OrbitRun:
 
 
 WALL = -1              # run_orbit's own code: the wall-clock limit was reached
+# The averaging time's stroboscopic samples (the Birkhoff test of regimes) are SAMPLE_DT apart:
+# on a torus a sampling at any fixed step is a rotation, and 2 is a few samples per slip cycle
+# of the paper's families.
+SAMPLE_DT = 2.0
 WALL_PIECES = 20       # kernel calls per averaging segment when a wall-clock limit is set
 
 
@@ -154,7 +162,6 @@ class Stepper:
         self.cstate = np.zeros(L.N_CSTATE)
         self.acc = np.zeros(L.ACC_LOG0 + max(m, 1))
         if method == "exact":
-            from .integrators.exact import advance_exact
             self._kernel = advance_exact
             self._args = ()
         elif method == "switch":
@@ -181,11 +188,27 @@ class Stepper:
         return self._kernel(self.p, *tail)
 
 
-def run_orbit(system, params=None, x0=None, settings=None):
-    """Integrate one point per ``settings``; returns an ``OrbitRun``. Never raises on numerical
-    failure (the status says it); raises ``InputError`` on bad input before any work."""
-    from .regimes import find_period
+def checkpoints(settings):
+    """Segment counts at which a ``stop`` rule is asked: the end of ``time``, then every doubling
+    of the averaging time up to ``max_time`` (the cap), so that a point decided late costs at
+    most twice the time it needed."""
+    k = settings.n_history
+    cap = max(k, int(math.ceil(k * settings.max_time / settings.time - 1e-9)))
+    out = [k]
+    while k < cap:
+        k = min(2 * k, cap)
+        out.append(k)
+    return out
 
+
+def run_orbit(system, params=None, x0=None, settings=None, stop=None, periodic=None):
+    """Integrate one point per ``settings``; returns an ``OrbitRun``. Never raises on numerical
+    failure (the status says it); raises ``InputError`` on bad input before any work.
+
+    stop: a rule ``stop(run) -> bool`` asked at each of ``checkpoints(settings)`` with the run so
+    far (an ``OrbitRun``); True ends the averaging there. Without it the averaging time is
+    ``time``; with it up to ``max_time``. periodic: ``periodic(points) -> int`` (the period of
+    section points, 0 if none) for ``stop_when_periodic``."""
     sysm = get_system(system) if isinstance(system, str) else system
     settings = (settings or Settings()).validated()
     params = sysm.params(params)
@@ -214,7 +237,7 @@ def run_orbit(system, params=None, x0=None, settings=None):
             return L.NONFINITE, t0
 
     t_start = _time.perf_counter()
-    seg_time, seg_logs = [], []
+    seg_time, seg_logs, samples = [], [], []
     stick = np.zeros(sysm.n_contacts)
     trace = 0.0
     code, t = L.OK, 0.0
@@ -227,20 +250,32 @@ def run_orbit(system, params=None, x0=None, settings=None):
     piece = (max(dt / WALL_PIECES, (settings.transient + settings.time) / 2000.0) if settings.max_wall > 0
              else np.inf)
 
+    t_avg = settings.transient
+    j_sample = [1]              # the next sample is at t_avg + j SAMPLE_DT
+
     def run_to(t, t1, accumulate):
         while True:
             t_next = t1 if t1 - t <= piece * (1 + 1e-9) else t + piece
+            t_sample = t_avg + j_sample[0] * SAMPLE_DT
+            if accumulate and t_sample < t_next:
+                t_next = t_sample
             code, t = step_to(t, t_next, accumulate)
+            if code == L.OK and accumulate and t == t_sample:
+                samples.append(z[:n].copy())
+                j_sample[0] += 1
             if code != L.OK or t_next == t1:
                 return code, t
-            if _time.perf_counter() - t_start > settings.max_wall:
+            if piece < np.inf and _time.perf_counter() - t_start > settings.max_wall:
                 return WALL, t
 
     if settings.transient > 0:
         code, t = run_to(0.0, settings.transient, False)
     t0 = settings.transient
     k = 0
-    while code == L.OK and k < settings.n_history:
+    asks = checkpoints(settings) if stop is not None else [settings.n_history]
+    crossings_before = stats[L.N_CROSSINGS]
+    n_seg = asks[-1]
+    while code == L.OK and k < n_seg:
         acc[:] = 0.0
         t1 = t0 + settings.time if k == settings.n_history - 1 else t0 + (k + 1) * dt
         code, t = run_to(t, t1, True)
@@ -253,16 +288,29 @@ def run_orbit(system, params=None, x0=None, settings=None):
             code = WALL
         if code != L.OK:
             break
-        if settings.stop_when_periodic and stats[L.N_STORED] >= 8:
-            per = find_period(poinc[:stats[L.N_STORED], 1:], settings)
+        if settings.stop_when_periodic and periodic is not None and stats[L.N_STORED] >= 8:
+            per = periodic(poinc[:stats[L.N_STORED], 1:])
             if per and (m == 0):
                 run.stopped_early = f"periodic (period {per}) at t={t:.6g}"
                 break
         if settings.target_stderr > 0 and m > 0 and k >= 2 * settings.n_batches and k % settings.n_batches == 0:
-            from .lyapunov import batch_stderr
             se = batch_stderr(np.array(seg_logs)[:, 0], np.array(seg_time), settings.n_batches)
             if se <= settings.target_stderr:
                 run.stopped_early = f"stderr(lambda1)={se:.3g} <= target at t={t:.6g}"
+                break
+        if stop is not None:
+            # The rule reads the latest returns: the section buffer grows ahead of the crossings
+            # (the atlas keeps its first max_poincare rows all the same).
+            per_seg = stats[L.N_CROSSINGS] - crossings_before
+            crossings_before = stats[L.N_CROSSINGS]
+            if stats[L.N_STORED] + 2 * per_seg + 16 > poinc.shape[0]:
+                grown = np.empty((2 * poinc.shape[0] + 4 * per_seg + 16, poinc.shape[1]))
+                grown[:stats[L.N_STORED]] = poinc[:stats[L.N_STORED]]
+                poinc = st.poinc = grown
+        if stop is not None and k in asks and k < n_seg:
+            _fill(run, code, t, z, n, m, seg_time, seg_logs, samples, stick, trace, stats, poinc, settings)
+            if stop(run):
+                run.stopped_early = f"regime decided at t={t:.6g}"
                 break
     run.wall_s = _time.perf_counter() - t_start
     if code == WALL:
@@ -272,19 +320,25 @@ def run_orbit(system, params=None, x0=None, settings=None):
         run.status = L.STATUS_NAMES[code]
         if code != L.OK and not run.message:
             run.message = _failure_message(code, t, settings)
+    _fill(run, code, t, z, n, m, seg_time, seg_logs, samples, stick, trace, stats, poinc, settings)
+    return run
+
+
+def _fill(run, code, t, z, n, m, seg_time, seg_logs, samples, stick, trace, stats, poinc, settings):
+    """The run's fields from the loop's accumulators (at a checkpoint and at the end)."""
     run.t_end = t
     run.x_final = z[:n].copy()
     run.seg_time = np.array(seg_time)
     run.seg_logs = np.array(seg_logs).reshape(len(seg_logs), m)
+    run.samples = np.array(samples).reshape(len(samples), n)
     run.trace_integral = trace
     run.averaged_time = float(run.seg_time.sum())
-    run.stick_time = stick
+    run.stick_time = stick.copy()
     run.n_crossings = int(stats[L.N_CROSSINGS])
     run.poincare = poinc[:stats[L.N_STORED]].copy()
     run.stats = {"n_steps": int(stats[L.N_STEPS]), "n_rejected": int(stats[L.N_REJECTED]),
                  "n_rhs": int(stats[L.N_RHS]), "n_jac": int(stats[L.N_JAC]),
                  "n_decompositions": int(stats[L.N_DECOMP])}
-    return run
 
 
 def _failure_message(code, t, settings):

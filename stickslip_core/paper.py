@@ -300,8 +300,10 @@ def write_table(outcomes, path, settings, total_s, header=""):
         "(reported as periodic, transversally unstable).",
         "* Exponents are given with their standard error (batch means over 10 blocks of the averaging time). A "
         "second exponent of only -0.002..-0.03 (Figs. 17, 18) means the orbit approaches its cycle slowly: the "
-        "section points still drift along short arcs at the end of the run; where they approach a cycle "
-        "geometrically the regime is periodic, \"converging\" (`regimes.converging_period`).",
+        "section points still drift along short arcs at the end of the run. A periodic label is given only to a "
+        "cycle confirmed by Newton on the return map (`cycles.cycle_of_orbit`), and its exponents are then its "
+        "Floquet exponents (exact, standard error 0); a point the rule cannot decide in its time is "
+        "`undetermined` (docs/regimes.md).",
         "* The bifurcation diagrams (Figs. 12, 27, 28) and the chaos map come from the workflow (`make run`, "
         "`results/<scene>/figures/`). In our Fig. 12(a) the scenario the paper describes at xi2 ~ 1.22 (a "
         "period-6 orbit, period doubling, then a jump to another attractor) appears at xi2 ~ 1.44, so the window "

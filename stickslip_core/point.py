@@ -8,9 +8,10 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from .lyapunov import exponents_from_run
+from .lyapunov import exponents_from_run, kaplan_yorke, quantile
 from .orbit import run_orbit
-from .regimes import classify
+from .cycles import repeating_period
+from .regimes import decide
 from .settings import Settings
 from .systems import kernels as sysk
 
@@ -41,6 +42,9 @@ class PointResult:
     stats: dict
     wall_s: float
     stopped_early: str
+    cycle: object = None          # the Newton-confirmed ``cycles.Cycle`` of a periodic point
+    digits: float = float("nan")  # the Birkhoff test's digits at the decision (nan: not computed)
+    exponents_interval: np.ndarray = None   # (m, 2) confidence interval of each exponent (settings.confidence)
     history_t: np.ndarray = field(repr=False, default=None)
     history: np.ndarray = field(repr=False, default=None)
     state_names: tuple = ()
@@ -57,11 +61,15 @@ class PointResult:
             "regime": self.regime, "period": self.period,
             "transversally_unstable": self.transversally_unstable,
             "exponents": _floats(self.exponents), "exponents_stderr": _floats(self.exponents_stderr),
+            "exponents_interval": [_floats(r) for r in (self.exponents_interval if self.exponents_interval is not None
+                                                        else np.zeros((0, 2)))],
+            "birkhoff_digits": _float(self.digits),
             "kaplan_yorke": _float(self.kaplan_yorke), "divergence_mean": _float(self.divergence_mean),
             "stick_fraction": _floats(self.stick_fraction),
             "poincare": {"state_names": list(self.state_names), "t": _floats(self.poincare[:, 0]),
                          "points": [_floats(r) for r in self.poincare[:, 1:]],
                          "n_crossings": self.n_crossings},
+            "cycle": _cycle_dict(self.cycle),
             "n_steps": self.n_steps, "stats": self.stats, "method": self.method,
             "t_end": self.t_end, "averaged_time": self.averaged_time,
             "x_final": _floats(self.x_final), "wall_s": self.wall_s, "stopped_early": self.stopped_early,
@@ -73,6 +81,16 @@ class PointResult:
 
     def to_json(self, history=False, **kw):
         return json.dumps(self.to_dict(history), allow_nan=False, **kw)
+
+
+def _cycle_dict(c):
+    """A confirmed cycle for JSON: section point, period in crossings and in time, the nontrivial
+    Floquet multipliers (moduli descending, arguments in radians), Newton's residuals."""
+    if c is None:
+        return None
+    return {"point": _floats(c.point), "period": c.period, "time": _float(c.time),
+            "floquet_modulus": _floats(np.abs(c.multipliers)), "floquet_argument": _floats(np.angle(c.multipliers)),
+            "stable": c.stable, "newton_residuals": _floats(c.residuals), "message": c.message}
 
 
 def _float(v):
@@ -88,6 +106,26 @@ def _floats(a):
     return [_float(v) for v in np.asarray(a, float).ravel()]
 
 
+def _interval(ex, settings):
+    """(m, 2): each exponent -+ Student's t times its standard error (``lyapunov.quantile``)."""
+    half = quantile(settings) * np.asarray(ex.stderr, float)
+    return np.column_stack([ex.values - half, ex.values + half])
+
+
+def _floquet_exponents(ex, cycle, n):
+    """The exponents of a confirmed cycle from its Floquet multipliers (exact; standard error 0),
+    where the multiplier is resolved; the averages elsewhere. The Kaplan-Yorke dimension
+    follows; divergence_mean stays the trajectory's average."""
+    m = ex.values.size
+    fl = cycle.exponents(m)
+    ok = np.isfinite(fl) | (fl == -np.inf)
+    values = np.where(ok, fl, ex.values)
+    stderr = np.where(ok, 0.0, ex.stderr)
+    order = np.argsort(-np.nan_to_num(values, nan=-np.inf), kind="stable")
+    values, stderr = values[order], stderr[order]
+    return replace(ex, values=values, stderr=stderr, kaplan_yorke=kaplan_yorke(values, complete=(m == n)))
+
+
 def at_rest(run):
     """Whether the vector field (nearly) vanishes at the final state."""
     if run.system.exact or run.status != "ok":
@@ -97,13 +135,32 @@ def at_rest(run):
     return bool(np.max(np.abs(f)) < 1e-6 * max(1.0, float(np.max(np.abs(run.x_final)))))
 
 
-def compute_point(system, params=None, x0=None, settings=None):
-    """Everything about one point that ``settings`` asks for; returns a ``PointResult``."""
+def compute_point(system, params=None, x0=None, settings=None, confirm_cycles=True):
+    """Everything about one point that ``settings`` asks for; returns a ``PointResult``.
+
+    The regime is decided by ``regimes.decide`` at each checkpoint of the averaging (the end of
+    ``time``, then every doubling up to ``max_time``) and the averaging stops once it is; a
+    confirmed cycle's exponents are its Floquet exponents (exact), the others' the averages.
+    confirm_cycles: False skips Newton (a scene that stores no regime)."""
     settings = (settings or Settings()).validated()
-    run = run_orbit(system, params, x0, settings)
     m = settings.exponents
-    ex = exponents_from_run(run) if m > 0 else None
-    reg = classify(run, ex, at_rest(run))
+    last = {}
+
+    def regime_of(run):
+        ex = exponents_from_run(run) if m > 0 else None
+        last["reg"] = decide(run, ex, at_rest(run), confirm_cycles)
+        last["t"] = run.t_end
+        return ex, last["reg"]
+
+    def stop(run):
+        return regime_of(run)[1].decided
+
+    run = run_orbit(system, params, x0, settings, stop=stop if settings.max_time > settings.time else None,
+                    periodic=lambda pts: repeating_period(pts, settings))
+    if last.get("t") == run.t_end and run.status == "ok":
+        ex, reg = (exponents_from_run(run) if m > 0 else None), last["reg"]
+    else:
+        ex, reg = regime_of(run)
     if ex is not None and run.status != "ok":
         # A run that stopped early (escaped, max_steps, nonfinite, max_wall) has averaged over a
         # part of the time it was asked for, at best: its exponents are not reported (NaN), so
@@ -111,6 +168,8 @@ def compute_point(system, params=None, x0=None, settings=None):
         # was computed, for diagnosis.
         nan = np.full(m, np.nan)
         ex = replace(ex, values=nan, stderr=nan.copy(), kaplan_yorke=float("nan"), divergence_mean=float("nan"))
+    if ex is not None and reg.cycle is not None:
+        ex = _floquet_exponents(ex, reg.cycle, run.system.dim)
     n = run.system.dim
     T = run.averaged_time
     stick = run.stick_time / T if T > 0 else np.full(run.system.n_contacts, np.nan)
@@ -118,11 +177,12 @@ def compute_point(system, params=None, x0=None, settings=None):
     return PointResult(
         system=run.system.name, params=run.params, x0=list(run.x0), settings=settings.to_dict(),
         method=run.method, status=run.status, message=message, regime=reg.name, regime_code=reg.code,
-        period=reg.period, transversally_unstable=reg.transversally_unstable,
+        period=reg.period, transversally_unstable=reg.transversally_unstable, cycle=reg.cycle, digits=reg.digits,
+        exponents_interval=_interval(ex, settings) if ex else None,
         exponents=ex.values if ex else np.zeros(0), exponents_stderr=ex.stderr if ex else np.zeros(0),
         kaplan_yorke=ex.kaplan_yorke if ex else float("nan"),
         divergence_mean=ex.divergence_mean if ex else float("nan"),
-        stick_fraction=stick, poincare=run.poincare, n_crossings=run.n_crossings, x_final=run.x_final,
+        stick_fraction=stick, poincare=run.poincare[:settings.max_poincare], n_crossings=run.n_crossings, x_final=run.x_final,
         t_end=run.t_end, averaged_time=T, stats=run.stats, wall_s=run.wall_s, stopped_early=run.stopped_early,
         history_t=ex.history_t if ex else None, history=ex.history if ex else None,
         state_names=tuple(run.system.state_names[:n]),

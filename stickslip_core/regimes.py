@@ -1,20 +1,41 @@
-"""Regime of a point from its exponents (with their errors) and its Poincare set.
+"""The regime of a point as a decision under uncertainty: each label is taken only when the
+evidence for it holds at the stated confidence, and ``undetermined`` (with the estimates kept)
+when the averaging time runs out first.
 
-The codes are the atlas's CF flag values. Periodicity is read off the section points (the
-period is the number of distinct points, to a tolerance tied to the integrator's), and it
-wins over the sign of lambda1: an orbit on the invariant subspace y1 = y2 of a symmetric
-parameter set can be periodic in the section and transversally unstable (lambda1 > 0), a
-saddle cycle rather than chaos (SPEC, numerical pitfalls); it is reported as periodic with
-``transversally_unstable`` set.
+The codes are the atlas's CF flag values. At each checkpoint of the averaging (``decide``):
+
+1. ``failed`` / ``escaped`` from the integration's status; ``equilibrium`` where the field
+   vanishes at the final state or lambda1's upper confidence bound is below zero.
+2. ``periodic`` only for a cycle confirmed by Newton on the return map (``cycles``): stable and
+   approached by the orbit, or a saddle that the orbit stays on (the symmetric-subspace cycles
+   of the paper's Figs. 3, 6, 10: ``transversally_unstable``, not chaos, whatever lambda1 says).
+3. ``chaotic`` once lambda1's lower confidence bound is above the resolution floor
+   (``hyperchaotic``: lambda2's too). The bound is mean - t s, s the batch-means standard error
+   (Flyvbjerg & Petersen 1989) and t Student's quantile with n_batches - 1 degrees of freedom.
+   No absolute band decides: an exponent many standard errors above zero is positive however
+   small; the floor can only leave a point undetermined.
+4. ``quasi_periodic`` once the weighted Birkhoff average of the orbit converges at the rate only
+   quasi-periodic motion gives (``birkhoff_digits``, Das, Saiki, Sander & Yorke 2017) and the
+   exponents computed are all consistent with zero (two of them for a 2-torus).
+5. Otherwise the point is not decided; at the cap it is ``undetermined``.
 """
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from .cycles import Cycle, cycle_of_orbit, section_of
+from .lyapunov import quantile
+
 REGIMES = ("failed", "escaped", "equilibrium", "periodic", "quasi_periodic", "chaotic", "hyperchaotic",
-           "aperiodic")
+           "aperiodic", "undetermined")
 CODE = {name: i for i, name in enumerate(REGIMES)}
-ZERO_ABS = 5e-3     # |lambda| below this (or below 4 standard errors) counts as zero
+# Digits of agreement between the weighted Birkhoff averages of the two halves of the orbit above
+# which it is taken as quasi-periodic (docs/regimes.md: the paper's tori reach 4.8-8.7 digits
+# between 1e3 and 1.6e4 time units, chaotic cells of the Fig. 12/28 family 2-4).
+TORUS_DIGITS = 4.5
+# Fewest stroboscopic samples (segment ends) a Birkhoff average is taken over.
+MIN_SAMPLES = 100
 
 
 @dataclass
@@ -23,76 +44,42 @@ class Regime:
     period: int                 # section points per period (0: not periodic)
     transversally_unstable: bool
     note: str
+    decided: bool = True
+    cycle: Cycle = None          # the Newton-confirmed cycle of a periodic point
+    digits: float = float("nan")  # the Birkhoff test's digits (nan: not computed)
 
     @property
     def code(self):
         return CODE[self.name]
 
 
-def period_tolerance(points, settings):
-    span = float(np.max(np.ptp(points, axis=0))) if len(points) else 0.0
-    # Section points of a cycle repeat to about 100-1000 rtol (global error, located crossings);
-    # capped at 1e-3 of the span so that a torus at loose rtol is not read as a long cycle
-    # (at 1e-2 the Fig. 11 torus passed for period 46).
-    return min(1e-3, max(1e-6, 1e3 * settings.rtol)) * max(1.0, span)
+def birkhoff_digits(samples):
+    """Digits to which the weighted Birkhoff averages of the two halves of a sampled orbit agree:
+    -log10 max_f |WB_N(f)(x_0) - WB_N(f)(x_N)|, the observables f the state components scaled
+    to [0, 1] and two nonlinear functions of them, the weight the bump exp(-1/(s(1-s)))
+    (Das, Saiki, Sander & Yorke 2017, Nonlinearity 30, 4111; Das & Yorke 2018, Nonlinearity 31,
+    491). On a quasi-periodic orbit sampled at a fixed time step (a rotation of the torus) the
+    difference falls faster than any power of N; on chaos like N^(-1/2), on a cycle sampled at a
+    step commensurate with its period not at all. samples: (k, n); nan for k < 2 MIN_SAMPLES."""
+    x = np.asarray(samples, float)
+    N = len(x) // 2
+    if N < MIN_SAMPLES or not np.all(np.isfinite(x)):
+        return float("nan")
+    span = np.ptp(x, axis=0)
+    y = (x - x.min(axis=0)) / np.where(span > 0, span, 1.0)
+    obs = np.column_stack([y, np.cos(np.pi * y[:, 0]), y[:, 0] * y[:, -2]])
+    s = np.arange(1, N + 1) / (N + 1.0)
+    w = np.exp(-1.0 / (s * (1.0 - s)))
+    w /= w.sum()
+    d = float(np.max(np.abs(w @ obs[:N] - w @ obs[N:2 * N])))
+    return -math.log10(d) if d > 0 else 16.0
 
 
-def find_period(points, settings, tol=None):
-    """Smallest p <= max_period such that the last 3p section points repeat with period p
-    (|x_i - x_{i+p}|_inf <= tol for the last 2p pairs); 0 if none. ``points``: (k, n)."""
-    pts = np.asarray(points, float)
-    k = len(pts)
-    if tol is None:
-        tol = period_tolerance(pts, settings)
-    for p in range(1, settings.max_period + 1):
-        if k < 3 * p:
-            break
-        a = pts[k - 3 * p:k - p]
-        b = pts[k - 2 * p:k]
-        if np.all(np.abs(a - b) <= tol):
-            return p
-    return 0
-
-
-def converging_period(points, settings, contraction=0.9, near=1e-2):
-    """(p, factor, distance) for the smallest p <= max_period such that the section points
-    approach a period-p cycle geometrically: over the last three blocks of p returns, the
-    largest distance |x_i - x_{i-p}|_inf of each block falls by at least ``contraction`` from
-    block to block, and the last is below ``near`` of the set's span; (0, nan, nan) if none.
-
-    A stable cycle whose Floquet multipliers are close to 1 (near a bifurcation, or slowly
-    attracting while a mass sticks) is still approached, not reached, after the transient;
-    ``find_period``'s tolerance then fails while its exponents cannot tell it from a torus
-    (lambda2 ~ -1e-2 with standard errors of the same size). A torus or chaos gives no
-    sustained geometric decay. ``factor`` is the contraction per p returns, ``distance`` the
-    last block's largest distance."""
-    pts = np.asarray(points, float)
-    k = len(pts)
-    if k < 2:
-        return 0, float("nan"), float("nan")
-    span = max(1.0, float(np.max(np.ptp(pts, axis=0))))
-    for p in range(1, settings.max_period + 1):
-        if k < 4 * p:
-            break
-        d = np.max(np.abs(pts[k - 3 * p:] - pts[k - 4 * p:k - p]), axis=1)   # the last 3p distances
-        blocks = d.reshape(3, p).max(axis=1)
-        if (blocks[2] < near * span and blocks[1] > 0 and blocks[1] <= contraction * blocks[0]
-                and blocks[2] <= contraction * blocks[1]):
-            return p, float(blocks[2] / blocks[1]), float(blocks[2])
-    return 0, float("nan"), float("nan")
-
-
-def zero_tolerance(se):
-    """Half-width of the band around 0 within which an exponent with standard error se counts as
-    zero: 4 standard errors, at least ZERO_ABS."""
-    return max(4.0 * se, ZERO_ABS) if np.isfinite(se) else ZERO_ABS
-
-
-def classify(run, exponents=None, at_rest=False):
-    """Regime of an ``OrbitRun`` (and its ``lyapunov.Exponents`` when computed).
-
-    at_rest: the vector field vanishes at the final state (an equilibrium was reached).
-    """
+def decide(run, exponents=None, at_rest=False, confirm_cycles=True):
+    """The regime of an ``OrbitRun`` so far (and its ``lyapunov.Exponents``): a ``Regime``
+    whose ``decided`` says whether it holds at ``run.settings.confidence`` (module docstring);
+    an undecided one is named ``undetermined``. Never raises on a failed run."""
+    st = run.settings
     if run.status == "escaped":
         return Regime("escaped", 0, False, run.message)
     if run.status != "ok":
@@ -103,37 +90,43 @@ def classify(run, exponents=None, at_rest=False):
     lam = exponents.values if exponents is not None else np.zeros(0)
     se = exponents.stderr if exponents is not None else np.zeros(0)
     m = lam.size
-    if m and lam[0] < -zero_tolerance(se[0]):
+    tq = quantile(st)
+    floor = st.lambda_floor
+    finite = m == 0 or (np.all(np.isfinite(lam[:1])) and np.isfinite(se[0]))
+    if m and finite and lam[0] + tq * se[0] < 0.0:
         # An attractor of a flow other than a fixed point has a zero exponent; section points
-        # converging along a spiral must not be read as a period-1 cycle.
-        return Regime("equilibrium", 0, False, "all exponents negative: converging to a fixed point")
-    period = find_period(run.poincare[:, 1:], run.settings)
-    if period:
-        unstable = bool(m and lam[0] > zero_tolerance(se[0]))
-        note = (f"period-{period} cycle, transversally unstable (lambda1={lam[0]:.3g} > 0): a saddle cycle, "
-                "e.g. on the invariant subspace y1 = y2; a small perturbation leaves it") if unstable else ""
-        return Regime("periodic", period, unstable, note)
-    t1 = zero_tolerance(se[0]) if m else 0.0
-    if m == 0 or abs(lam[0]) <= t1:
-        p, factor, dist = converging_period(run.poincare[:, 1:], run.settings)
-        if p:
-            return Regime("periodic", p, False, f"converging to a period-{p} cycle: the returns approach it by "
-                                                f"a factor {factor:.2f} per period (last distance {dist:.1e})")
+        # converging along a spiral must not be read as a cycle.
+        return Regime("equilibrium", 0, False, f"lambda1 = {lam[0]:.3g} +- {tq * se[0]:.2g} < 0: "
+                                               "converging to a fixed point")
+    if confirm_cycles and len(run.poincare) >= 3:
+        cyc = cycle_of_orbit(run.system, run.params, run.poincare, st, section_of(run.system, st))
+        if cyc is not None:
+            unstable = cyc.unstable_dimension > 0
+            note = (f"period-{cyc.period} cycle (T = {cyc.time:.6g}), Newton: {cyc.message}; max |mu| = "
+                    f"{np.max(np.abs(cyc.multipliers)):.3g}")
+            if unstable:
+                note += ("; a saddle cycle the orbit stays on (e.g. the invariant subspace y1 = y2): a small "
+                         "perturbation leaves it")
+            return Regime("periodic", cyc.period, unstable, note, cycle=cyc)
+    if m and not finite:
+        return Regime("failed", 0, False, f"exponents not finite: lambda1={lam[0]}")
+    if m:
+        lo1 = lam[0] - tq * se[0]
+        if lo1 > floor:
+            if m >= 2 and np.isfinite(se[1]) and lam[1] - tq * se[1] > floor:
+                return Regime("hyperchaotic", 0, False, f"lambda1, lambda2 > {floor:g} at {st.confidence:g}")
+            return Regime("chaotic", 0, False, f"lambda1 = {lam[0]:.3g} +- {tq * se[0]:.2g} > {floor:g} at "
+                                               f"confidence {st.confidence:g}" +
+                          ("; one exponent computed: hyperchaos not tested" if m == 1 else ""))
+    digits = birkhoff_digits(run.samples) if run.samples is not None else float("nan")
+    zeros = all(abs(lam[i]) <= tq * se[i] for i in range(min(m, 2)))
+    if digits >= TORUS_DIGITS and zeros:
+        return Regime("quasi_periodic", 0, False, f"weighted Birkhoff averages agree to {digits:.1f} digits, "
+                      f"{min(m, 2)} exponent(s) consistent with zero, no cycle found: a torus", digits=digits)
     if m == 0:
-        return Regime("aperiodic", 0, False, "not periodic within max_period; no exponents computed")
-    if lam[0] > t1:
-        if m >= 2 and lam[1] > zero_tolerance(se[1]):
-            return Regime("hyperchaotic", 0, False, "")
-        note = "" if m >= 2 else "one exponent computed: hyperchaos not tested"
-        return Regime("chaotic", 0, False, note)
-    if abs(lam[0]) <= t1:
-        if m >= 2 and abs(lam[1]) <= zero_tolerance(se[1]):
-            return Regime("quasi_periodic", 0, False, "two zero exponents (torus)")
-        if m == 1:
-            return Regime("quasi_periodic", 0, False, "lambda1 = 0 and no period found: torus inferred")
-        if run.n_crossings < 3:
-            return Regime("periodic", 0, False, "lambda1 = 0, no section crossings: a cycle off the section")
-        return Regime("periodic", 0, False,
-                      f"lambda1 = 0 but section points not yet periodic within tolerance "
-                      f"(slow convergence or period > {run.settings.max_period}); period unresolved")
-    return Regime("failed", 0, False, f"exponents not finite: lambda1={lam[0]}")
+        return Regime("aperiodic", 0, False, "no cycle confirmed, not quasi-periodic; no exponents computed "
+                      "(chaos is not tested)", digits=digits)
+    est = (f"lambda1 = {lam[0]:.3g} +- {tq * se[0]:.2g} ({st.confidence:g})" if m else "no exponents")
+    return Regime("undetermined", 0, False,
+                  f"not decided after {run.averaged_time:.6g} time units: {est}, Birkhoff {digits:.1f} digits, "
+                  "no cycle confirmed", decided=False, digits=digits)

@@ -452,11 +452,12 @@ def make_exponents(result):
 # --------------------------------------------------------------------------------------------
 # Atlas figures
 
-_NON_PARAM_DIMS = ("branch", "crossing", "state", "exponent", "mass")
+_NON_PARAM_DIMS = ("branch", "crossing", "state", "multiplier", "exponent", "mass")
 _BRANCH_COLOURS = {"up": "tab:blue", "down": "tab:red"}
 REGIME_COLOURS = {
     "failed": "#000000", "escaped": "#7f7f7f", "equilibrium": "#9ecae1", "periodic": "#31a354",
     "quasi_periodic": "#c7e9c0", "chaotic": "#fd8d3c", "hyperchaotic": "#a50f15", "aperiodic": "#d9c99e",
+    "undetermined": "#b15dc9",
 }
 
 
@@ -785,9 +786,19 @@ def _extend(values, norm):
 
 def chaos_map(ds, outpath, formats=FORMATS, dpi=DPI):
     """Largest Lyapunov exponent over the atlas on a diverging map centred on 0 (red: chaos,
-    blue: attracting), with the lambda1 = 0 contour; points without an exponent (escaped,
-    failed) in grey. A 1-D atlas gives lambda1 against the parameter with its standard error."""
+    blue: attracting), with the edge of the cells decided chaotic; points without an exponent
+    (escaped, failed) in grey. A 1-D atlas gives lambda1 against the parameter with its standard error."""
     return save(make_chaos_map(ds), outpath, formats, dpi)
+
+
+def _chaotic_cells(ds, swept, branch):
+    """Boolean grid of the cells whose regime is decided chaotic or hyperchaotic (None without
+    a regime variable)."""
+    if "regime" not in ds:
+        return None
+    codes = ds["regime"].copy(data=_regime_codes(ds))
+    g = _grid(codes, swept, branch)
+    return np.isin(g, [REGIMES.index("chaotic"), REGIMES.index("hyperchaotic")])
 
 
 def make_chaos_map(ds):
@@ -826,14 +837,18 @@ def make_chaos_map(ds):
             c = _grid(lam, swept, branch)
             mesh = ax.pcolormesh(_edges(ds[x].values), _edges(ds[y].values), np.ma.masked_invalid(c), cmap=cmap,
                                  norm=norm, gid="lambda_max", rasterized=True)
-            if min(c.shape) >= 2 and np.nanmin(c) < 0 < np.nanmax(c):
-                ax.contour(ds[x].values, ds[y].values, c, levels=[0.0], colors="k", linewidths=0.9)
+            chaos = _chaotic_cells(ds, swept, branch)
+            if chaos is not None and min(c.shape) >= 2 and 0 < chaos.sum() < chaos.size:
+                # the boundary of the cells decided chaotic: a lambda1 = 0 contour of averages
+                # would follow the noise of the cells whose exponent is not resolved
+                ax.contour(ds[x].values, ds[y].values, chaos.astype(float), levels=[0.5], colors="k",
+                           linewidths=0.9)
             _set_scales(ax, ds, x, y)
             ax.set_xlabel(tex(x))
             if branch is not None:
                 ax.set_title(f"follow, {branch}", fontsize=9)
         axes[0].set_ylabel(tex(swept[1]))
-        fig.colorbar(mesh, ax=axes, label=label + r"  (black line: $\lambda_1 = 0$; grey: none)",
+        fig.colorbar(mesh, ax=axes, label=label + "  (black line: edge of the cells decided chaotic; grey: none)",
                      extend=_extend(lam.values, norm), ticks=_two_slope_ticks(norm))
     fig.suptitle(_atlas_title(ds, r"largest Lyapunov exponent $\lambda_1$", swept), fontsize=9)
     return fig

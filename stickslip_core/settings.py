@@ -36,6 +36,9 @@ class Settings:
     n_history: int = 100          # segments of the averaging time (history and batch means)
     n_batches: int = 10           # batches for the standard error (batch means)
     target_stderr: float = 0.0    # > 0: stop averaging once stderr(lambda1) reaches it
+    max_time: float = 0.0         # > time: average on, doubling, up to this until the regime is decided
+    confidence: float = 0.999     # of each regime decision (two-sided, on the exponents)
+    lambda_floor: float = 1e-3    # chaos needs lambda1's lower confidence bound above this
     stop_when_periodic: bool = False  # stop once the section points repeat (bifurcation diagrams)
     max_period: int = 64
     max_wall: float = 0.0         # > 0: per-point wall-clock limit in seconds
@@ -47,9 +50,11 @@ class Settings:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise InputError(f"settings.{name}", f"must be a finite number > 0, got {v!r}", "> 0")
+        if not (isinstance(self.confidence, (int, float)) and 0.5 <= self.confidence < 1):
+            raise InputError("settings.confidence", f"must be in [0.5, 1), got {self.confidence!r}", "0.5 <= confidence < 1")
         if self.rtol >= 1:
             raise InputError("settings.rtol", f"must be < 1, got {self.rtol}", "0 < rtol < 1")
-        for name in ("transient", "target_stderr", "max_wall"):
+        for name in ("transient", "target_stderr", "max_wall", "max_time", "lambda_floor"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
                 raise InputError(f"settings.{name}", f"must be a finite number >= 0, got {v!r}", ">= 0")

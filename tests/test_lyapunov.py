@@ -64,9 +64,10 @@ FIG10 = dict(gamma=3, beta=1, v0=0.2, alpha0=0.1, alpha1=0.1, alpha2=0.1, beta1=
 @pytest.mark.parametrize("method", ["dp5", "dop853", "auto"])
 def test_sticking_sum_equals_divergence(method):
     """A sticking stick-slip case at eps=1e3: the tangent dynamics contract at ~600/s while a mass
-    sticks, which is where a sparse re-orthonormalisation fails; the identity must hold to 1e-5."""
+    sticks, which is where a sparse re-orthonormalisation fails; the identity must hold to 1e-5 (for
+    the averages: a confirmed cycle's exponents would be its Floquet exponents)."""
     r = compute_point("stickslip", FIG10, (0, 0, 0, 0), Settings(method=method, transient=20, time=60,
-                                                                   exponents=4))
+                                                                   exponents=4), confirm_cycles=False)
     assert r.status == "ok"
     assert min(r.stick_fraction) > 0.2          # it does stick
     assert r.exponents.sum() == pytest.approx(r.divergence_mean, rel=1e-5)

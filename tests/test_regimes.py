@@ -1,42 +1,188 @@
-"""Regimes from exponents and section points, on stick-slip cases of known kind."""
+"""Regimes decided under uncertainty, cycles confirmed by Newton with their Floquet multipliers,
+the Birkhoff torus test; on cases of known kind (analytic cycles, the paper's points, cells of
+the chaos map whose long-run labels are known)."""
 import json
+import math
 
 import numpy as np
 import pytest
 
+from stickslip_core.cycles import floquet_multipliers, newton_cycle, repeating_period, section_of
 from stickslip_core.point import compute_point
-from stickslip_core.regimes import converging_period, find_period
+from stickslip_core.regimes import TORUS_DIGITS, birkhoff_digits
 from stickslip_core.settings import Settings
+from stickslip_core.systems import get_system
 
 FIG12 = dict(gamma=2.03, beta=21, v0=0.2, alpha0=0.0045, alpha1=0.01, alpha2=0.19, beta1=0.12, beta2=0.2, xi1=0.1)
 FIG24 = dict(gamma=0.03, beta=0.77, v0=0.2, alpha0=0.0, alpha1=0.01, alpha2=0.0, beta1=0.12, beta2=0.2, xi1=0.1,
              xi2=0.7)
+FAMILY = dict(xi1=0.1, beta=21, v0=0.2, alpha0=0.0045, alpha1=0.01, alpha2=0.19, beta1=0.12, beta2=0.2, eps=1e3)
+X0 = (-0.1, 0.0, 0.2, 0.0)
+MAP = dict(transient=300, time=200, max_time=12800, exponents=2, n_batches=20)
 
 
-def test_find_period_on_synthetic_sections():
+def test_repeating_period_on_synthetic_sections():
     s = Settings()
     cycle = np.array([[0.0, 1.0], [0.5, -1.0], [0.2, 0.3]])
     pts = np.tile(cycle, (6, 1)) + 1e-9
-    assert find_period(pts, s) == 3
+    assert repeating_period(pts, s) == 3
     theta = 2 * np.pi * 0.5 * (np.sqrt(5) - 1) * np.arange(200)   # irrational rotation: a torus
-    assert find_period(np.c_[np.cos(theta), np.sin(theta)], s) == 0
+    assert repeating_period(np.c_[np.cos(theta), np.sin(theta)], s) == 0
 
 
-def test_periodic_sticking_cycle_has_one_zero_exponent_and_a_stable_period():
-    """Fig. 12 family at xi2 = 1.2: a period-6 stick-slip cycle (the paper's window)."""
-    r = compute_point("stickslip", dict(FIG12, xi2=1.2), (-0.1, 0, 0.2, 0),
-                      Settings(transient=500, time=4000, exponents=2, rtol=1e-6, atol=1e-8))
-    assert r.status == "ok" and r.regime == "periodic" and r.period == 6
-    assert abs(r.exponents[0]) < 2e-3
-    assert r.exponents[1] < -4 * r.exponents_stderr[1]
-    assert min(r.stick_fraction) > 0.1
+def test_the_harmonic_cycle_has_floquet_multipliers_on_the_unit_circle():
+    """The undamped oscillator x'' = -omega^2 x (``harmonic``: a centre, every orbit a cycle of
+    period 2 pi / omega). On the section v = 0 the return map is the identity along the
+    amplitude (multiplier exactly 1 analytically: a neutral family of cycles) and Newton
+    converges at once; the period is 2 pi / omega to the integration's accuracy."""
+    sysm = get_system("harmonic")
+    st = Settings(rtol=1e-10, atol=1e-12)
+    params = sysm.params({"omega": 1.7})
+    sec = section_of(sysm, st)
+    c = newton_cycle(sysm, params, np.array([0.8, 0.0]), 1, st, sec, t_guess=4.0)
+    assert c.converged, c.message
+    assert c.multipliers.shape == (1,) and abs(abs(c.multipliers[0]) - 1.0) < 1e-6, c.multipliers
+    assert abs(c.time - 2 * math.pi / 1.7) < 1e-7
+    assert np.allclose(c.exponents(2), 0.0, atol=1e-6)
 
 
-def test_quasi_periodic_point_has_two_zero_exponents():
-    """Fig. 24: the paper's quasi-periodic orbit (the torus survives in our model)."""
+def test_lorenz_cycle_multipliers_obey_liouville():
+    """Lorenz at sigma = 10, b = 8/3, r = 350 has a stable cycle. The trace of its Jacobian is
+    the constant -(sigma + 1 + b), so the product of the nontrivial Floquet multipliers is
+    exp(-(sigma + 1 + b) T) exactly (Liouville; the trivial one is 1), and the exponents from
+    the multipliers sum to -(sigma + 1 + b)."""
+    r = compute_point("lorenz", dict(sigma=10, r=350, b=8 / 3), None,
+                      Settings(transient=200, time=100, exponents=3, section="z=349:-"))
+    assert r.regime == "periodic" and r.cycle.stable
+    c = r.cycle
+    want = math.exp(-(10 + 1 + 8 / 3) * c.time)
+    assert abs(np.prod(c.multipliers).real / want - 1) < 1e-6
+    assert abs(r.exponents.sum() + (10 + 1 + 8 / 3)) < 1e-5
+    assert r.exponents[0] == 0.0
+
+
+def test_newton_converges_quadratically_on_a_stick_slip_cycle():
+    """The Fig. 28 line at gamma = 0.25 (eps = 1e3) has a stable period-5 cycle with multiplier
+    -0.0109 (lambda2 = -0.779, the long average's value below). Started 1e-3 off the cycle
+    point, Newton's residuals fall quadratically (each at most 10 times the square of the one
+    before, scaled by the first) down to the integration's floor."""
+    sysm = get_system("stickslip")
+    params = sysm.params(dict(FAMILY, xi2=0.7, gamma=0.25))
+    st = Settings(transient=500, time=300)
+    r = compute_point(sysm, params, X0, st)
+    assert r.regime == "periodic" and r.period == 5 and r.cycle is not None
+    u0 = r.cycle.point + np.array([1e-3, 0.0, -1e-3, 5e-4])
+    c = newton_cycle(sysm, params, u0, 5, st, section_of(sysm, st), r.cycle.time)
+    assert c.converged, c.message
+    res = c.residuals
+    assert len(res) >= 3 and res[-1] < 1e-7
+    for a, b in zip(res[:-1], res[1:]):
+        if b > 1e-8:
+            assert b <= 10.0 * a * a / res[0], res
+    assert abs(abs(c.multipliers[0]) - 0.0109) < 5e-4
+    lam2 = math.log(abs(c.multipliers[0])) / c.time
+    long = compute_point(sysm, params, X0, Settings(transient=500, time=2000, exponents=2), confirm_cycles=False)
+    assert abs(long.exponents[1] - lam2) < 1e-3, (long.exponents, lam2)
+
+
+def test_newton_fails_on_a_torus():
+    """Fig. 24's torus: its returns come back near themselves, but no cycle is there: Newton
+    from a return does not converge to a stable cycle, and the point is not periodic."""
+    sysm = get_system("stickslip")
+    st = Settings(transient=500, time=2000)
+    r = compute_point(sysm, dict(FIG24, eps=1e3), (0, 0, 0.2, 0), st)
+    assert r.regime != "periodic" and r.cycle is None
+    c = newton_cycle(sysm, sysm.params(dict(FIG24, eps=1e3)), r.poincare[-1, 1:], 1, st, section_of(sysm, st),
+                     t_guess=float(r.poincare[-1, 0] - r.poincare[-2, 0]))
+    assert not (c.converged and c.stable), c
+
+
+def test_birkhoff_digits_separate_a_rotation_from_noise():
+    """Weighted Birkhoff averages (Das et al. 2017): an irrational rotation of the 2-torus
+    sampled 2000 times agrees to beyond 10 digits; independent noise to about 2."""
+    k = np.arange(2000)
+    a, b = 2 * np.pi * (np.sqrt(5) - 1) / 2, 2 * np.pi * (np.sqrt(2) - 1)
+    torus = np.c_[np.cos(a * k), np.sin(a * k), np.cos(b * k), np.sin(b * k) + 0.3 * np.cos(a * k)]
+    assert birkhoff_digits(torus) > 10
+    noise = np.random.default_rng(1).standard_normal((2000, 4))
+    assert birkhoff_digits(noise) < 3
+    assert math.isnan(birkhoff_digits(torus[:150]))
+
+
+def test_a_torus_is_decided_quasi_periodic():
+    """Fig. 24 (the paper's quasi-periodic orbit, two zero exponents) at the point command's
+    defaults and at the map's settings: quasi-periodic, decided by the Birkhoff test, both
+    exponents consistent with zero. The rule of 2026-12-18 called it "periodic, period 1,
+    converging by 0.73 per period"."""
     r = compute_point("stickslip", FIG24, (0, 0, 0.2, 0), Settings(transient=500, time=2000, exponents=2))
-    assert r.regime == "quasi_periodic" and r.period == 0
+    assert r.regime == "quasi_periodic" and r.period == 0, r.message
     assert np.all(np.abs(r.exponents) < 2e-3)
+    assert "Birkhoff" in r.message
+
+
+def test_a_weakly_chaotic_cell_is_decided_chaotic():
+    """The chaos map's cell xi2 = 0.2, gamma = 1.2: lambda1 = 0.0065 +- 0.0007 over 8000 time
+    units, called quasi-periodic by the 4-standard-error band at the map's 400. The decision
+    rule averages on until lambda1's lower confidence bound is above the floor: chaotic."""
+    r = compute_point("stickslip", dict(FAMILY, xi2=0.2, gamma=1.2), X0, Settings(**MAP))
+    assert r.regime == "chaotic", r.message
+    assert 0.003 < r.exponents[0] < 0.012
+    assert r.averaged_time > 400.0
+    lo = r.exponents[0] - 3.88 * r.exponents_stderr[0]
+    assert lo > 1e-3
+
+
+def test_strong_chaos_decides_in_a_few_hundred_time_units():
+    """xi2 = 0.5, gamma = 0.6 (lambda1 = 0.072 at long times): chaotic at the first or second
+    checkpoint."""
+    r = compute_point("stickslip", dict(FAMILY, xi2=0.5, gamma=0.6), X0, Settings(**MAP))
+    assert r.regime == "chaotic" and r.averaged_time <= 400.0 + 1e-6, (r.regime, r.averaged_time)
+
+
+def test_a_tiny_cap_leaves_a_hard_cell_undetermined_with_its_estimate():
+    """The weakly chaotic cell above with the averaging capped at 200: not decided, labelled
+    undetermined (code 8), its lambda1 and standard error kept."""
+    r = compute_point("stickslip", dict(FAMILY, xi2=0.2, gamma=1.2), X0,
+                      Settings(transient=300, time=200, exponents=2, n_batches=20))
+    assert r.regime == "undetermined" and r.regime_code == 8 and r.period == 0
+    assert np.isfinite(r.exponents[0]) and r.exponents_stderr[0] > 0
+    assert "not decided" in r.message
+
+
+def test_a_periodic_point_carries_its_floquet_multipliers_and_exact_exponents():
+    """Fig. 12 family at xi2 = 1.2: a period-6 stick-slip cycle. Its exponents come from the
+    multipliers (lambda1 exactly 0, lambda2 = log|mu1| / T) and agree with the long average's
+    lambda2 to 1e-3; the JSON carries the cycle."""
+    p = dict(FIG12, xi2=1.2)
+    r = compute_point("stickslip", p, X0, Settings(transient=500, time=400, exponents=2))
+    assert r.regime == "periodic" and r.period == 6
+    assert r.exponents[0] == 0.0 and r.exponents_stderr[1] == 0.0
+    mu = np.abs(r.cycle.multipliers)
+    assert mu[0] < 1 and abs(r.exponents[1] - math.log(mu[0]) / r.cycle.time) < 1e-12
+    long = compute_point("stickslip", p, X0, Settings(transient=500, time=4000, exponents=2), confirm_cycles=False)
+    assert abs(long.exponents[1] - r.exponents[1]) < 1e-3, (long.exponents, r.exponents)
+    d = json.loads(r.to_json())
+    assert d["cycle"]["period"] == 6 and len(d["cycle"]["floquet_modulus"]) == 3
+    assert d["regime"] == "periodic"
+
+
+def test_the_symmetric_saddle_cycle_is_periodic_and_transversally_unstable():
+    """Fig. 3 (xi1 = xi2, symmetric start): the orbit stays on the invariant subspace y1 = y2, a
+    period-1 cycle there, with a multiplier outside the unit circle (lambda1 = 0.13 > 0): a
+    saddle cycle, not chaos."""
+    p = dict(gamma=3, beta=1, v0=0.2, alpha0=0, alpha1=0, alpha2=0, beta1=0.1, beta2=0.1, xi1=0.1, xi2=0.1)
+    r = compute_point("stickslip", p, (0.12, 0, 0.12, 0), Settings(transient=300, time=200, exponents=2))
+    assert r.regime == "periodic" and r.period == 1 and r.transversally_unstable
+    assert r.cycle.unstable_dimension == 1
+    assert 0.1 < r.exponents[0] < 0.16
+
+
+def test_floquet_multipliers_convenience_matches_the_point():
+    sysm = get_system("stickslip")
+    p = dict(FAMILY, xi2=0.7, gamma=0.25)
+    r = compute_point(sysm, p, X0, Settings(transient=500, time=300))
+    c = floquet_multipliers(sysm, p, r.cycle.point, Settings(), period=5, t_guess=r.cycle.time)
+    assert c.converged and np.allclose(np.abs(c.multipliers)[:1], np.abs(r.cycle.multipliers)[:1], rtol=1e-4)
 
 
 def test_equilibrium_has_all_exponents_negative():
@@ -49,42 +195,10 @@ def test_equilibrium_has_all_exponents_negative():
     assert json.loads(r.to_json())["regime"] == "equilibrium"
 
 
-def test_converging_period_finds_a_cycle_approached_geometrically_and_nothing_else():
-    """Section points x_k = c_{k mod 3} + 0.8^(k/3) u_k (a period-3 cycle approached at a
-    contraction 0.8 per period): period 3, factor 0.8; the same with the offsets frozen (a
-    cycle not yet reached, no decay), an irrational rotation on a circle (a torus) and a
-    chaotic map (Henon) give none."""
-    s = Settings()
-    rng = np.random.default_rng(3)
-    cycle = rng.standard_normal((3, 4))
-    k = np.arange(120)
-    u = rng.standard_normal((120, 4)) * 0.1
-    pts = cycle[k % 3] + (0.8 ** (k // 3))[:, None] * u[k % 3]
-    p, factor, _ = converging_period(pts, s)
-    assert p == 3 and abs(factor - 0.8) < 1e-9
-    frozen = cycle[k % 3] + 1e-3 * u[k % 3] * (1 + 0.01 * np.sin(k))[:, None]
-    assert converging_period(frozen, s)[0] == 0
-    theta = 2 * np.pi * (np.sqrt(5) - 1) / 2 * k
-    assert converging_period(np.c_[np.cos(theta), np.sin(theta)], s)[0] == 0
-    x, y, henon = 0.1, 0.1, []
-    for _ in range(400):
-        x, y = 1 - 1.4 * x * x + y, 0.3 * x
-        henon.append((x, y))
-    assert converging_period(np.array(henon[100:]), s)[0] == 0
-
-
-def test_a_slowly_attracting_cycle_of_the_default_map_is_periodic_not_a_torus():
-    """The default chaos map's point xi2 = 1.2, gamma = 2 (the Fig. 12(a) line, period 6 there)
-    at the map's settings (transient 300, time 400, target_stderr 0.01): after the transient the
-    section points are 1e-4 from the cycle (more than the period tolerance) and lambda2 =
-    -0.012 +- 0.004 is within 4 standard errors of zero, so exponents and find_period alone
-    called it a torus; the returns contract by 0.62 per period, and it is periodic, period 6.
-    With a transient of 1000 the points repeat and find_period alone gives the same period."""
-    params = dict(xi1=0.1, beta=21, v0=0.2, alpha0=0.0045, alpha1=0.01, alpha2=0.19, beta1=0.12, beta2=0.2,
-                  eps=1e3, gamma=2.0, xi2=1.2)
-    x0 = [-0.1, 0.0, 0.2, 0.0]
-    r = compute_point("stickslip", params, x0, Settings(transient=300, time=400, exponents=2, target_stderr=0.01))
-    assert r.regime == "periodic" and r.period == 6 and "converging" in r.message, r.message
-    assert find_period(r.poincare[:, 1:], Settings()) == 0
-    long = compute_point("stickslip", params, x0, Settings(transient=1000, time=400, exponents=2))
-    assert long.regime == "periodic" and long.period == 6 and "converging" not in long.message
+@pytest.mark.parametrize("bad", [{"confidence": 1.0}, {"confidence": 0.2}, {"lambda_floor": -1.0},
+                                 {"max_time": float("nan")}])
+def test_bad_decision_settings_are_refused_naming_the_field(bad):
+    from stickslip_core.errors import InputError
+    with pytest.raises(InputError) as e:
+        Settings(**bad).validated()
+    assert next(iter(bad)) in str(e.value)

@@ -187,11 +187,19 @@ def test_chaos_norm_stays_centred_for_one_signed_data():
     assert norm.vmin <= -3.0 and norm.vmax > 0.0
 
 
-def test_chaos_map_draws_the_zero_contour():
-    fig = render.make_chaos_map(atlas_2d())
+def test_chaos_map_outlines_the_cells_decided_chaotic():
+    """The line on the chaos map is the edge of the cells whose regime is decided chaotic (a
+    level 0.5 contour of that indicator), not a lambda1 = 0 contour of averages; without a
+    regime variable there is none."""
+    ds = atlas_2d()
+    fig = render.make_chaos_map(ds)
     from matplotlib.contour import ContourSet
     contours = [c for c in fig.axes[0].get_children() if isinstance(c, ContourSet)]
-    assert len(contours) == 1 and list(contours[0].levels) == [0.0]
+    chaotic = np.isin(ds["regime"].values, [REGIMES.index("chaotic"), REGIMES.index("hyperchaotic")])
+    assert 0 < chaotic.sum() < chaotic.size
+    assert len(contours) == 1 and list(contours[0].levels) == [0.5]
+    fig = render.make_chaos_map(ds.drop_vars("regime"))
+    assert not [c for c in fig.axes[0].get_children() if isinstance(c, ContourSet)]
 
 
 def test_regime_map_colours_follow_the_cf_flags():

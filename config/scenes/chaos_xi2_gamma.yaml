@@ -14,4 +14,4 @@ sweep:
   - {param: gamma, linspace: [0.1, 2.1, 201]}
 mode: fixed
 needs: [lambda_max, regime]
-settings: {transient: 500, time: 2000, target_stderr: 0.005}
+settings: {transient: 500, time: 200, max_time: 12800, n_batches: 20}

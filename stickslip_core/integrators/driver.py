@@ -327,6 +327,7 @@ def _advance(sid, p, A, b, c, e, P, q, A2, b2, c2, e2, P2, q2, cfg, icfg, z, t0,
     stick_thr = cfg[L.STICK_THRESHOLD]
     escape = cfg[L.ESCAPE_NORM]
     switching = icfg[L.SWITCHING] != 0
+    monodromy = icfg[L.MONODROMY] != 0
     if switching and cstate[L.C_FAMILY] > 0.0:
         family = int(cstate[L.C_FAMILY]) - 1
     s = b.size
@@ -456,7 +457,7 @@ def _advance(sid, p, A, b, c, e, P, q, A2, b2, c2, e2, P2, q2, cfg, icfg, z, t0,
             status = L.ESCAPED
             break
         if m > 0:
-            if not orthonormalise(z, n, m, acc, accumulate):
+            if not (monodromy or orthonormalise(z, n, m, acc, accumulate)):
                 status = L.NONFINITE
                 break
             tangent_rhs(J, z, n, m, K[0])      # J is the Jacobian at z (last evaluation)

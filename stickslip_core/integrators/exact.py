@@ -262,17 +262,18 @@ def _n_stuck(mode):
 
 
 @nb.njit(cache=True, _nrt=False)
-def _project_stuck(i, z, n, m, mode, live, accumulate, acc):
+def _project_stuck(i, z, n, m, mode, live, accumulate, acc, mono):
     """Saltation of a stick onset of contact i, S = I - e_v e_v^T: zero the stuck velocity's
     component of every tangent vector; the phase volume collapses (tau = -inf). Tangent
     vectors beyond the reachable dimension d die: zeroed, and -inf logged while averaging.
-    Returns the new number of live vectors."""
+    Returns the new number of live vectors. ``mono`` (the monodromy): no vector dies, the
+    projected vectors stay the columns of the fundamental matrix S Phi."""
     k = sx.velocity_index(i)
     for j in range(m):
         z[n + j * n + k] = 0.0
     z[z.size - 1] = -math.inf
     d = n - _n_stuck(mode)
-    if live > d:
+    if live > d and not mono:
         for j in range(d, live):
             for r in range(n):
                 z[n + j * n + r] = 0.0
@@ -283,7 +284,7 @@ def _project_stuck(i, z, n, m, mode, live, accumulate, acc):
 
 
 @nb.njit(cache=True, _nrt=False)
-def _arrive(i, p, z, n, m, mode, live, accumulate, acc):
+def _arrive(i, p, z, n, m, mode, live, accumulate, acc, mono):
     """Contact i, slipping on branch mode[i], has reached w_i = 0 at z: stick if the holding
     force is admissible, else pass through to the other branch (saltation a+/a-)."""
     k = sx.velocity_index(i)
@@ -293,7 +294,7 @@ def _arrive(i, p, z, n, m, mode, live, accumulate, acc):
     sig = float(mode[i])
     if lim > 0.0 and abs(F) <= lim:
         mode[i] = sx.STICK
-        return _project_stuck(i, z, n, m, mode, live, accumulate, acc)
+        return _project_stuck(i, z, n, m, mode, live, accumulate, acc, mono)
     new = 1.0 if F > 0.0 else (-1.0 if F < 0.0 else -sig)
     if new == sig:
         return live                  # the force points away from w = 0: it leaves on its branch
@@ -324,7 +325,7 @@ def _release(i, p, z, n, m, mode, live, accumulate):
 
 
 @nb.njit(cache=True, _nrt=False)
-def _settle(p, z, n, m, mode, live, accumulate, acc, f):
+def _settle(p, z, n, m, mode, live, accumulate, acc, f, mono):
     """Apply every transition already due at z: a stuck contact whose holding force is beyond
     its limit (or on it and moving outward) releases; a slipping contact found past w = 0
     arrives. Repeats until nothing changes (coincident events). Returns live."""
@@ -342,7 +343,7 @@ def _settle(p, z, n, m, mode, live, accumulate, acc, f):
                     changed = True
                     break
             elif float(mode[i]) * (z[sx.velocity_index(i)] - v0) < 0.0:
-                live = _arrive(i, p, z, n, m, mode, live, accumulate, acc)
+                live = _arrive(i, p, z, n, m, mode, live, accumulate, acc, mono)
                 changed = True
                 break
         if not changed:
@@ -424,9 +425,11 @@ def _loop(A, b, e, P, q, p, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats,
     n_rhs = 0
     n_probe = 0
 
-    # Live tangent vectors are the leading nonzero ones; dead (collapsed) ones are zero.
-    live = 0
-    for j in range(m):
+    # Live tangent vectors are the leading nonzero ones; dead (collapsed) ones are zero. For the
+    # monodromy all m are the fundamental matrix's columns, live whatever their values.
+    mono = icfg[L.MONODROMY] != 0
+    live = m if mono else 0
+    for j in range(0 if mono else m):
         nz = False
         for r in range(n):
             if z[n + j * n + r] != 0.0:
@@ -442,10 +445,10 @@ def _loop(A, b, e, P, q, p, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats,
     infer_mode(z[:n], p, mode)
     for i in range(sx.N_CONTACTS):
         if mode[i] == sx.STICK:
-            live = _project_stuck(i, z, n, m, mode, live, accumulate, acc)
-    live = _settle(p, z, n, m, mode, live, accumulate, acc, f)
+            live = _project_stuck(i, z, n, m, mode, live, accumulate, acc, mono)
+    live = _settle(p, z, n, m, mode, live, accumulate, acc, f, mono)
     status = L.OK
-    if live > 0 and not orthonormalise(z, n, live, acc, accumulate):
+    if live > 0 and not (mono or orthonormalise(z, n, live, acc, accumulate)):
         status = L.NONFINITE
     _mode_rhs(p, mode, z, n, m, K[0], J)
     n_rhs += 1
@@ -568,11 +571,11 @@ def _loop(A, b, e, P, q, p, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats,
                     if mode[i] == sx.STICK:
                         live = _release(i, p, z, n, m, mode, live, accumulate)
                     else:
-                        live = _arrive(i, p, z, n, m, mode, live, accumulate, acc)
-            live = _settle(p, z, n, m, mode, live, accumulate, acc, f)
+                        live = _arrive(i, p, z, n, m, mode, live, accumulate, acc, mono)
+            live = _settle(p, z, n, m, mode, live, accumulate, acc, f, mono)
             for i in range(sx.N_CONTACTS):
                 released = released or ((stuck_before >> i) & 1 == 1 and mode[i] != sx.STICK)
-            if live > 0 and not orthonormalise(z, n, live, acc, accumulate):
+            if live > 0 and not (mono or orthonormalise(z, n, live, acc, accumulate)):
                 status = L.NONFINITE
                 break
             _mode_rhs(p, mode, z, n, m, K[0], J)     # FSAL is broken by the new mode
@@ -581,7 +584,7 @@ def _loop(A, b, e, P, q, p, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats,
             if all_stuck and _n_stuck(mode) < sx.N_CONTACTS:
                 h_try = min(h_try, hmax)             # released: back under h_max (below)
         elif live > 0:
-            if not orthonormalise(z, n, live, acc, accumulate):
+            if not (mono or orthonormalise(z, n, live, acc, accumulate)):
                 status = L.NONFINITE
                 break
             tangent_rhs(J, z, n, m, K[0])            # J is the Jacobian at z (last stage)

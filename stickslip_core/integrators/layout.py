@@ -6,9 +6,10 @@ the kernels. Python fills and reads them by these names only, so the two sides c
 (RTOL, ATOL, H_INIT, H_MAX, H_MIN, ESCAPE_NORM, SECTION_VALUE, STICK_THRESHOLD, H_FIXED, TANGENT_RTOL,
  N_CFG) = range(11)
 
-# Integer settings, icfg[...]
+# Integer settings, icfg[...]; MONODROMY: 1 = the tangent vectors are not re-orthonormalised (they
+# stay the columns of the fundamental matrix, for the monodromy of a cycle), 0 = QR every step
 (N_TANGENT, MAX_STEPS, SECTION_INDEX, SECTION_DIRECTION, TANGENT_IN_ERROR, CONTROLLER, FAMILY,
- NEED_DIVERGENCE, SWITCHING, N_ICFG) = range(10)
+ NEED_DIVERGENCE, SWITCHING, MONODROMY, N_ICFG) = range(11)
 
 # Controllers
 CTRL_PI, CTRL_FIXED, CTRL_PAPER = 0, 1, 2
