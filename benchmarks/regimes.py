@@ -35,10 +35,10 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import rule_2026_12 as old_rule  # noqa: E402
-from stickslip_core.lyapunov import exponents_from_run  # noqa: E402
+from stickslip_core.lyapunov import batch_stderr, exponents_from_run, quantile  # noqa: E402
 from stickslip_core.orbit import run_orbit  # noqa: E402
 from stickslip_core.point import at_rest, compute_point  # noqa: E402
-from stickslip_core.regimes import REGIMES, TORUS_DIGITS, decide  # noqa: E402
+from stickslip_core.regimes import REGIMES, TORUS_DIGITS, birkhoff_digits, decide, zero_one_k  # noqa: E402
 from stickslip_core.settings import Settings  # noqa: E402
 from stickslip_core.systems import get_system  # noqa: E402
 
@@ -124,6 +124,42 @@ def candidate_cell(args):
             "averaged_time": T, "cpu_s": cpu}
 
 
+TORUS_CASES = {   # the paper's tori and the issue's two weakly chaotic cells of the map
+    "Fig. 24 (torus)": (dict(gamma=0.03, beta=0.77, v0=0.2, alpha0=0.0, alpha1=0.01, alpha2=0.0, beta1=0.12,
+                             beta2=0.2, xi1=0.1, xi2=0.7, eps=1e3), [0.0, 0.0, 0.2, 0.0], 500.0),
+    "Figs. 5/9 (torus at eps 1e3)": (dict(gamma=0.03, beta=1, v0=5, alpha0=0.01, alpha1=0, alpha2=0.03, beta1=1,
+                                          beta2=0.1, xi1=1.12, xi2=1, eps=1e3), [0.4, -0.56, -0.12, 0.12], 500.0),
+    "map xi2=0.2, gamma=1.2 (weak chaos)": (dict(FAMILY, xi2=0.2, gamma=1.2), X0, TRANSIENT),
+    "map xi2=0.5, gamma=0.6 (chaos)": (dict(FAMILY, xi2=0.5, gamma=0.6), X0, TRANSIENT),
+}
+TORUS_TIMES = (500, 1000, 2000, 4000, 8000, 16000)
+
+
+def torus_rows():
+    """Per case and averaging time: the Birkhoff digits of the stroboscopic samples (the rule's
+    test), of the section returns (the same average on the Poincare points), the 0-1 test's K,
+    and lambda1 with its confidence half-width at the map's settings."""
+    rows = []
+    for name, (params, x0, transient) in TORUS_CASES.items():
+        st = Settings(transient=transient, time=max(TORUS_TIMES), exponents=2, n_history=len(TORUS_TIMES) * 320,
+                      n_batches=20, max_poincare=100000).validated()
+        run = run_orbit("stickslip", params, x0, st)
+        tq = quantile(st)
+        for T in TORUS_TIMES:
+            k = int(round(T / 2.0))
+            pts = run.poincare[run.poincare[:, 0] <= transient + T]
+            seg = int(round(T / st.time * len(run.seg_time)))
+            logs, times = run.seg_logs[:seg, 0], run.seg_time[:seg]
+            lam = float(logs.sum() / times.sum())
+            se = batch_stderr(logs, times, st.n_batches)
+            rows.append({"case": name, "T": T, "samples": k, "returns": len(pts),
+                         "strobe": birkhoff_digits(run.samples[:k]),
+                         "section": birkhoff_digits(np.delete(pts[:, 1:], 1, axis=1)),
+                         "k01": zero_one_k(run.samples[:k]),
+                         "lambda1": lam, "half": tq * se})
+    return rows
+
+
 def write_csv(path, fields, rows):
     path.parent.mkdir(parents=True, exist_ok=True)
     with open(path, "w", newline="") as fh:
@@ -165,7 +201,7 @@ def summary(rows):
     return out
 
 
-def markdown(ref, rows, sums, args):
+def markdown(ref, rows, sums, args, torus=()):
     n_amb = sum(1 for r in ref if r["reference"] == "ambiguous")
     good = [r for r in ref if r["reference"] != "ambiguous"]
     counts = Counter(coarse(r["reference"]) for r in good)
@@ -217,6 +253,20 @@ def markdown(ref, rows, sums, args):
                 f"{r['reference']}, lambda1 = {float(r['lambda1']):.4f} +- {float(r['stderr1']):.4f})"
                 for r in s["examples"]) + "."]
         lines.append("")
+    if torus:
+        lines += ["## Choosing the torus test", "",
+                  "Weighted Birkhoff averages (Das, Saiki, Sander & Yorke 2017) of the orbit sampled every 2 time units "
+                  "(`strobe`, the rule's test), the same averages over the section returns (`section`), and the 0-1 "
+                  "test's K (Gottwald & Melbourne 2009, on y1 sampled every 2 time units), against the averaging "
+                  "time T after the transient; lambda1 with its half-width at confidence 0.999 (20 batches). "
+                  "The section of these tori is not transversal everywhere (the returns lie on arcs), so the averages "
+                  "over returns converge slowly; sampled in time they converge as a torus rotation does.", "",
+                  "| case | T | samples | returns | digits (strobe) | digits (section) | 0-1 K | lambda1 +- |",
+                  "| --- | ---: | ---: | ---: | ---: | ---: | ---: | --- |"]
+        for r in torus:
+            lines.append(f"| {r['case']} | {r['T']} | {r['samples']} | {r['returns']} | {r['strobe']:.1f} | "
+                         f"{r['section']:.1f} | {r['k01']:.2f} | {r['lambda1']:.4f} +- {r['half']:.4f} |")
+        lines.append("")
     dig = [(coarse(r["reference"]), float(r["digits"])) for r in good if r["digits"] not in ("", "nan")]
     lines += ["## The Birkhoff test's digits at 4e4 time units", "",
               f"Threshold `regimes.TORUS_DIGITS` = {TORUS_DIGITS}. Per reference regime: min / median / max.", "",
@@ -237,6 +287,7 @@ def main(argv=None):
     ap.add_argument("--reference-only", action="store_true")
     ap.add_argument("--candidates", default="", help="comma-separated candidate names (default: all)")
     ap.add_argument("--docs", default=str(ROOT / "docs" / "regimes.md"))
+    ap.add_argument("--no-torus", action="store_true", help="leave out the torus tests' table")
     args = ap.parse_args(argv)
     cs = cells(args.cells, args.seed)
     ref_path = OUT / "regimes_reference.csv"
@@ -279,7 +330,8 @@ def main(argv=None):
     print(f"{'candidate':<26} {'cells':>5} {'wrong':>6} {'undet':>6} {'mean s':>7} {'median s':>8}")
     for name, s in sums.items():
         print(f"{name:<26} {s['n']:>5} {s['wrong']:>6} {s['undetermined']:>6} {s['mean']:>7.3f} {s['median']:>8.3f}")
-    Path(args.docs).write_text(markdown(ref, rows, sums, args))
+    torus = torus_rows() if not args.no_torus else ()
+    Path(args.docs).write_text(markdown(ref, rows, sums, args, torus))
 
 
 if __name__ == "__main__":

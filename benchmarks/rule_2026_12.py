@@ -4,6 +4,8 @@ fixed band of 4 standard errors (at least 5e-3) around zero, periods from repeat
 points, and "converging" cycles from three blocks of returns."""
 import numpy as np
 
+from stickslip_core.cycles import repeating_period
+
 ZERO_ABS = 5e-3
 
 
@@ -12,16 +14,8 @@ def zero_tolerance(se):
 
 
 def find_period(points, settings):
-    pts = np.asarray(points, float)
-    k = len(pts)
-    span = float(np.max(np.ptp(pts, axis=0))) if k else 0.0
-    tol = min(1e-3, max(1e-6, 1e3 * settings.rtol)) * max(1.0, span)
-    for p in range(1, settings.max_period + 1):
-        if k < 3 * p:
-            break
-        if np.all(np.abs(pts[k - 3 * p:k - p] - pts[k - 2 * p:k]) <= tol):
-            return p
-    return 0
+    """Periods from repeating section points: the same test as today's early stop."""
+    return repeating_period(points, settings)
 
 
 def converging_period(points, settings, contraction=0.9, near=1e-2):

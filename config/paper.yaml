@@ -8,7 +8,7 @@ mpi:
   launcher: mpiexec          # the SLURM profile replaces it by srun --mpi=pmi2
   ranks: 16
 chunk_size: 1024            # docs/clusters.md, "Chunk size"
-target_stderr: 0.005
+target_stderr: 0            # each point averages until its regime is decided (settings.max_time)
 formats: [png, pdf]
 scenes:
   fig12a:

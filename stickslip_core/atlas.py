@@ -1095,6 +1095,17 @@ def summary(ds):
         failed.append({"point": where, "status": str(ds.status.values[tuple(i)]),
                        "message": str(ds.message.values[tuple(i)])})
     out["failed"] = failed
+    try:
+        st = json.loads(ds.attrs.get("settings", "{}"))
+    except ValueError:
+        st = {}
+    if "confidence" in st:
+        out["regime_rule"] = {k: st[k] for k in ("confidence", "lambda_floor", "time", "max_time", "n_batches")}
+    if "averaged_time" in ds:
+        a = np.asarray(ds.averaged_time.values, float).ravel()
+        a = a[np.isfinite(a)]
+        if a.size:
+            out["averaged_time"] = {"min": float(a.min()), "median": float(np.median(a)), "max": float(a.max())}
     w = np.asarray(ds.wall_s.values, float).ravel()
     s = np.asarray(ds.n_steps.values, float).ravel()
     cost = {}
@@ -1136,6 +1147,14 @@ def format_summary(s, max_failed=20):
     lines.append(f"{'regimes':<18}" + "".join(f"{c:>10}" for c in cols))
     for n in names:
         lines.append(f"  {n:<16}" + "".join(f"{s['regimes'][c].get(n, 0):>10}" for c in cols))
+    if "regime_rule" in s:
+        r = s["regime_rule"]
+        top = max(r["time"], r["max_time"])
+        lines.append(f"regimes decided at confidence {r['confidence']:g} (lambda floor {r['lambda_floor']:g}, "
+                     f"{r['n_batches']} batches), averaging {r['time']:g}" + (f"..{top:g}" if top > r["time"] else ""))
+    if "averaged_time" in s:
+        a = s["averaged_time"]
+        lines.append(f"averaged time: min {a['min']:.4g}, median {a['median']:.4g}, max {a['max']:.4g}")
     lines.append("status: " + ", ".join(f"{k} {v}" for k, v in sorted(s["status"].items(), key=lambda kv:
                                                                          STATUS.index(kv[0]) if kv[0] in STATUS else 99)))
     if s["failed"]:

@@ -15,8 +15,10 @@ The codes are the atlas's CF flag values. At each checkpoint of the averaging (`
    No absolute band decides: an exponent many standard errors above zero is positive however
    small; the floor can only leave a point undetermined.
 4. ``quasi_periodic`` once the weighted Birkhoff average of the orbit converges at the rate only
-   quasi-periodic motion gives (``birkhoff_digits``, Das, Saiki, Sander & Yorke 2017) and the
-   exponents computed are all consistent with zero (two of them for a 2-torus).
+   quasi-periodic motion gives (``birkhoff_digits``, Das, Saiki, Sander & Yorke 2017), or
+   converges less far while the 0-1 test finds the motion regular (``zero_one_k``, Gottwald &
+   Melbourne 2009), and the exponents computed are all consistent with zero (two of them for a
+   2-torus).
 5. Otherwise the point is not decided; at the cap it is ``undetermined``.
 """
 import math
@@ -31,10 +33,12 @@ REGIMES = ("failed", "escaped", "equilibrium", "periodic", "quasi_periodic", "ch
            "aperiodic", "undetermined")
 CODE = {name: i for i, name in enumerate(REGIMES)}
 # Digits of agreement between the weighted Birkhoff averages of the two halves of the orbit above
-# which it is taken as quasi-periodic (docs/regimes.md: the paper's tori reach 4.8-8.7 digits
-# between 1e3 and 1.6e4 time units, chaotic cells of the Fig. 12/28 family 2-4).
+# which it is taken as quasi-periodic; between TORUS_DIGITS_01 and it, the 0-1 test's K must also
+# be below K_REGULAR (slowly converging tori). Chosen by measurement: docs/regimes.md.
 TORUS_DIGITS = 4.5
-# Fewest stroboscopic samples (segment ends) a Birkhoff average is taken over.
+TORUS_DIGITS_01 = 3.0
+K_REGULAR = 0.15
+# Fewest stroboscopic samples a Birkhoff average (and the 0-1 test) is taken over, per half.
 MIN_SAMPLES = 100
 
 
@@ -56,7 +60,7 @@ class Regime:
 def birkhoff_digits(samples):
     """Digits to which the weighted Birkhoff averages of the two halves of a sampled orbit agree:
     -log10 max_f |WB_N(f)(x_0) - WB_N(f)(x_N)|, the observables f the state components scaled
-    to [0, 1] and two nonlinear functions of them, the weight the bump exp(-1/(s(1-s)))
+    to [0, 1] and the cosine of the first, the weight the bump exp(-1/(s(1-s)))
     (Das, Saiki, Sander & Yorke 2017, Nonlinearity 30, 4111; Das & Yorke 2018, Nonlinearity 31,
     491). On a quasi-periodic orbit sampled at a fixed time step (a rotation of the torus) the
     difference falls faster than any power of N; on chaos like N^(-1/2), on a cycle sampled at a
@@ -67,12 +71,38 @@ def birkhoff_digits(samples):
         return float("nan")
     span = np.ptp(x, axis=0)
     y = (x - x.min(axis=0)) / np.where(span > 0, span, 1.0)
-    obs = np.column_stack([y, np.cos(np.pi * y[:, 0]), y[:, 0] * y[:, -2]])
+    obs = np.column_stack([y, np.cos(np.pi * y[:, 0])])
     s = np.arange(1, N + 1) / (N + 1.0)
     w = np.exp(-1.0 / (s * (1.0 - s)))
     w /= w.sum()
     d = float(np.max(np.abs(w @ obs[:N] - w @ obs[N:2 * N])))
     return -math.log10(d) if d > 0 else 16.0
+
+
+def zero_one_k(samples, n_freq=12, n_lags=40):
+    """Gottwald & Melbourne's 0-1 test for chaos (correlation method: Gottwald & Melbourne 2009,
+    SIAM J. Appl. Dyn. Syst. 8, 129): for a sampled observable phi (the first state component),
+    the translation variables p, q of phi rotated at frequency c, their mean-square displacement
+    M(n), and K = corr(n, M(n)), the median over ``n_freq`` frequencies c in (pi/5, 4 pi/5)
+    (fixed, so results are reproducible) and ``n_lags`` lags up to N/10. K ~ 0 for regular
+    motion (M bounded), ~ 1 for chaotic (M ~ n). nan for fewer than 2 MIN_SAMPLES samples."""
+    x = np.asarray(samples, float)
+    if len(x) < 2 * MIN_SAMPLES or not np.all(np.isfinite(x)):
+        return float("nan")
+    phi = x[:, 0] - np.mean(x[:, 0])
+    N = len(phi)
+    j = np.arange(N)
+    lags = np.unique(np.linspace(1, N // 10, n_lags).astype(int))
+    ks = []
+    for c in np.pi / 5 + (3 * np.pi / 5) * (np.arange(n_freq) + 0.5) / n_freq * (1 + 1e-3 * np.sqrt(2)):
+        p = np.cumsum(phi * np.cos(j * c))
+        q = np.cumsum(phi * np.sin(j * c))
+        M = np.array([np.mean((p[k:] - p[:-k]) ** 2 + (q[k:] - q[:-k]) ** 2) for k in lags])
+        if np.ptp(M) == 0:
+            ks.append(0.0)
+            continue
+        ks.append(float(np.corrcoef(lags, M)[0, 1]))
+    return float(np.median(ks))
 
 
 def decide(run, exponents=None, at_rest=False, confirm_cycles=True):
@@ -120,8 +150,10 @@ def decide(run, exponents=None, at_rest=False, confirm_cycles=True):
                           ("; one exponent computed: hyperchaos not tested" if m == 1 else ""))
     digits = birkhoff_digits(run.samples) if run.samples is not None else float("nan")
     zeros = all(abs(lam[i]) <= tq * se[i] for i in range(min(m, 2)))
-    if digits >= TORUS_DIGITS and zeros:
-        return Regime("quasi_periodic", 0, False, f"weighted Birkhoff averages agree to {digits:.1f} digits, "
+    k01 = zero_one_k(run.samples) if zeros and TORUS_DIGITS_01 <= digits < TORUS_DIGITS else float("nan")
+    if zeros and (digits >= TORUS_DIGITS or k01 <= K_REGULAR):
+        why = f"0-1 test K = {k01:.2f}, " if k01 <= K_REGULAR else ""
+        return Regime("quasi_periodic", 0, False, f"weighted Birkhoff averages agree to {digits:.1f} digits, {why}"
                       f"{min(m, 2)} exponent(s) consistent with zero, no cycle found: a torus", digits=digits)
     if m == 0:
         return Regime("aperiodic", 0, False, "no cycle confirmed, not quasi-periodic; no exponents computed "

@@ -86,6 +86,40 @@ def test_round_trip_equals_the_point_kernel_and_sum_of_exponents_is_the_divergen
         assert str(ds.regime.sel(r=40.0).values) == "chaotic"
 
 
+LORENZ_CYCLES = {
+    "name": "lorenz_cycles",
+    "system": "lorenz",
+    "params": {"sigma": 10.0, "b": 8.0 / 3.0},
+    "sweep": [{"param": "r", "values": [28.0, 350.0]}],
+    "needs": ["spectrum", "regime"],
+    "settings": dict(transient=200, time=100, section="x=0:-"),
+}
+
+
+def test_cycle_variables_round_trip_through_the_atlas(tmp_path):
+    """A Lorenz sweep over a chaotic (r = 28) and a periodic (r = 350) point: the periodic one's
+    cycle (period in time, section point, Floquet moduli and arguments on the ``multiplier``
+    dimension) is stored bitwise as compute_point returns it, the chaotic one's is NaN; the
+    product of the stored moduli is exp(-(sigma + 1 + b) T) (Liouville)."""
+    scene = Scene(LORENZ_CYCLES)
+    sweep(scene, tmp_path / "c.nc")
+    merge_chunks([tmp_path / "c.nc"], tmp_path / "a.nc")
+    with open_atlas(tmp_path / "a.nc") as ds:
+        assert ds.floquet.dims == ("r", "multiplier") and ds.sizes["multiplier"] == 2
+        assert ds.floquet.attrs["units"] == "1" and ds.floquet_argument.attrs["units"] == "rad"
+        assert str(ds.regime.sel(r=28.0).values) == "chaotic"
+        assert np.all(np.isnan(ds.floquet.sel(r=28.0).values)) and np.isnan(float(ds.cycle_time.sel(r=28.0)))
+        res = compute_point(scene.system, dict(scene.params, r=350.0), scene.x0, scene.settings)
+        at = ds.sel(r=350.0)
+        assert str(at.regime.values) == "periodic" and int(at.period) == res.period
+        assert float(at.cycle_time) == res.cycle.time
+        assert at.cycle_point.values.tobytes() == res.cycle.point.tobytes()
+        assert at.floquet.values.tobytes() == np.abs(res.cycle.multipliers).tobytes()
+        assert at.floquet_argument.values.tobytes() == np.angle(res.cycle.multipliers).tobytes()
+        want = np.exp(-(10.0 + 1.0 + 8.0 / 3.0) * float(at.cycle_time))
+        assert abs(float(np.prod(at.floquet.values)) / want - 1.0) < 1e-6
+
+
 def test_cf_metadata_and_provenance(tiny):
     scene = load_scene(example_scene_path())
     raw = xr.open_dataset(tiny)                   # no engine argument (SPEC)

@@ -358,15 +358,16 @@ def test_a_slow_transient_near_the_doubling_is_classified_only_after_it_decays()
     """Next to the doubling (xi2 = 1.078, exact model) the cycle attracts at lambda2 ~ -0.004:
     the distance of the section points to the cycle decays like exp(lambda2 t) over thousands
     of time units. After 200 time units of transient the points do not yet repeat within the
-    period tolerance, but they approach a period-6 cycle geometrically: periodic, period 6,
-    "converging" (regimes.converging_period; the exponents alone, lambda2 = -0.005 +- 0.003,
-    cannot tell it from a torus); after 6000 they repeat. The decay rate fitted to the section
-    points equals lambda2 of the same orbit within 30%."""
+    period tolerance (the exponents alone, lambda2 = -0.005 +- 0.003, cannot tell it from a
+    torus), but Newton on the return map (with the saltation matrices) converges from the last
+    return to a stable period-6 cycle that the orbit approaches: periodic, period 6, and the
+    same cycle after 6000 time units of transient. The decay rate fitted to the section points
+    equals lambda2 = log|mu_1| / T of the cycle's Floquet multiplier within 30%."""
     short = _pd_point(1.078, transient=200.0)
-    assert short.regime == "periodic" and short.period == 6 and "converging" in short.message
+    assert short.regime == "periodic" and short.period == 6 and "Newton" in short.message, short.message
     long = _pd_point(1.078, transient=6000.0)
     assert long.regime == "periodic" and long.period == 6 and _lambda1_is_zero(long)
-    assert "converging" not in long.message
+    assert abs(long.cycle.time - short.cycle.time) < 1e-6 * short.cycle.time
     s = _settings("exact", 6000.0, m=2, rtol=1e-10, max_steps=20_000_000, n_history=20, n_batches=10)
     full = _exact(dict(F12, xi2=1.078), X12, s)
     rate = _transient_rate(full, 6)

@@ -9,7 +9,7 @@ import pytest
 
 from stickslip_core.cycles import floquet_multipliers, newton_cycle, repeating_period, section_of
 from stickslip_core.point import compute_point
-from stickslip_core.regimes import TORUS_DIGITS, birkhoff_digits
+from stickslip_core.regimes import K_REGULAR, TORUS_DIGITS, birkhoff_digits, zero_one_k
 from stickslip_core.settings import Settings
 from stickslip_core.systems import get_system
 
@@ -107,6 +107,31 @@ def test_birkhoff_digits_separate_a_rotation_from_noise():
     noise = np.random.default_rng(1).standard_normal((2000, 4))
     assert birkhoff_digits(noise) < 3
     assert math.isnan(birkhoff_digits(torus[:150]))
+
+
+def test_zero_one_test_reads_a_rotation_as_regular_and_the_logistic_map_as_chaotic():
+    """Gottwald & Melbourne (2009): K ~ 0 for quasi-periodic data, K ~ 1 for chaotic (the
+    logistic map at r = 3.97, their example)."""
+    k = np.arange(3000)
+    torus = np.c_[np.cos(2 * np.pi * (np.sqrt(5) - 1) / 2 * k) + 0.5 * np.sin(2 * np.pi * (np.sqrt(2) - 1) * k)]
+    assert abs(zero_one_k(torus)) < 0.1
+    x, xs = 0.3, []
+    for _ in range(3000):
+        x = 3.97 * x * (1 - x)
+        xs.append(x)
+    assert zero_one_k(np.c_[xs]) > 0.9
+    assert math.isnan(zero_one_k(torus[:150]))
+
+
+def test_a_slow_torus_is_decided_by_the_zero_one_test():
+    """Figs. 5/9 at eps = 1e3 (docs/paper.md: two zero exponents) converge slowly in the Birkhoff
+    sense (about 3.3 digits at 2000 time units), while the 0-1 test calls them regular: a torus
+    at the point command's defaults, its note naming K."""
+    p = dict(gamma=0.03, beta=1, v0=5, alpha0=0.01, alpha1=0, alpha2=0.03, beta1=1, beta2=0.1, xi1=1.12, xi2=1)
+    r = compute_point("stickslip", p, (0.4, -0.56, -0.12, 0.12), Settings(exponents=2))
+    assert r.regime == "quasi_periodic", r.message
+    assert r.digits < TORUS_DIGITS and "0-1 test" in r.message
+    assert float(r.message.split("K = ")[1].split(",")[0]) <= K_REGULAR
 
 
 def test_a_torus_is_decided_quasi_periodic():

@@ -50,10 +50,11 @@ properties:
   target_stderr:
     description: >-
       Standard error of lambda1 at which the exponent average stops, for scenes that compute
-      exponents and set no target of their own (0: average over the whole settings.time).
+      exponents and set no target of their own (0: no such stop; the point averages for
+      settings.time, and on up to settings.max_time until its regime is decided).
     type: number
     minimum: 0
-    default: 0.005
+    default: 0.0
   formats:
     description: File formats of every figure.
     type: array
@@ -98,7 +99,7 @@ $defs:
         description: >-
           Figures to draw; they decide what the sweep computes: bifurcation (section points, no
           tangent vectors, stop once periodic), chaos_map (lambda1: one tangent vector, averaging
-          stops at target_stderr), regime_map (two exponents, to tell hyperchaos from chaos),
+          until the regime is decided), regime_map (two exponents, to tell hyperchaos from chaos),
           period_map (periods only).
         type: array
         minItems: 1
