@@ -1,5 +1,7 @@
 # The default laptop run (`make run`, or `snakemake --cores 2`): the bifurcation diagrams of
-# Figs. 28, 12(a) and 12(b) and a 2-D chaos map of their family over xi2 x gamma, at eps = 1e3.
+# Figs. 28, 12(a), 12(b) and 27 and a 2-D chaos map of the Fig. 12/28 family over xi2 x gamma,
+# each in the smoothed law at eps = 1e3 (the paper's model) and in dry friction (the exact
+# model, friction: dry), and where the two differ (comparisons).
 # About 3-4 minutes on 2 free cores (measured: config/README.md, "The default run"); figures in
 # results/NAME/figures/.
 # The scene files hold the paper's resolution; the grids here are coarser, for a laptop.
@@ -36,3 +38,47 @@ scenes:
     # each point averages from 200 up to 12800 time units, until its regime is decided (docs/regimes.md)
     settings: {transient: 300, time: 200, max_time: 12800, n_batches: 20}
     chunk_size: 21                              # one row of the map per chunk
+  fig27:
+    scene: config/scenes/fig27.yaml
+    figures: [bifurcation, period_map]
+    grid: {gamma: 201}                          # the paper's step, 0.001
+    settings: {transient: 500, time: 500}
+  fig28_dry:
+    scene: config/scenes/fig28.yaml
+    friction: dry
+    figures: [bifurcation, period_map]
+    grid: {gamma: 201}
+    settings: {transient: 500, time: 500}
+  fig12a_dry:
+    scene: config/scenes/fig12a.yaml
+    friction: dry
+    figures: [bifurcation, period_map]
+    grid: {xi2: 1001}
+    settings: {transient: 500, time: 500}
+  fig12b_dry:
+    scene: config/scenes/fig12b.yaml
+    friction: dry
+    figures: [bifurcation, period_map]
+    grid: {xi2: 201}
+    settings: {transient: 500, time: 500}
+  fig27_dry:
+    scene: config/scenes/fig27.yaml
+    friction: dry
+    figures: [bifurcation, period_map]
+    grid: {gamma: 201}
+    settings: {transient: 500, time: 500}
+  chaos_xi2_gamma_dry:
+    scene: config/scenes/chaos_xi2_gamma.yaml
+    friction: dry
+    figures: [chaos_map, regime_map, period_map]
+    grid: {xi2: 21, gamma: 21}
+    # the same decision rule and budget as the smoothed map (docs/regimes_dry.md)
+    settings: {transient: 300, time: 200, max_time: 12800, n_batches: 20}
+    chunk_size: 21
+# Cell by cell: where dry friction and the smoothed law differ (regime, period, lambda1 beyond
+# its errors): results/NAME/disagreement.png, .nc and .json (the counts).
+comparisons:
+  chaos_dry_vs_smooth: {a: chaos_xi2_gamma_dry, b: chaos_xi2_gamma}
+  fig28_dry_vs_smooth: {a: fig28_dry, b: fig28}
+  fig12a_dry_vs_smooth: {a: fig12a_dry, b: fig12a}
+  fig27_dry_vs_smooth: {a: fig27_dry, b: fig27}

@@ -32,7 +32,8 @@ if any(k in os.environ for k in ("PMI_RANK", "PMI_SIZE", "OMPI_COMM_WORLD_SIZE",
     os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
 
-def open_atlas(path):
-    """Open an atlas as an ``xarray.Dataset`` with the regimes decoded (see ``atlas``)."""
+def open_atlas(path, decode=True):
+    """Open an atlas as an ``xarray.Dataset``, with the regimes decoded unless ``decode`` is
+    False (see ``atlas.open_atlas``)."""
     from .atlas import open_atlas as _open
-    return _open(path)
+    return _open(path, decode=decode)

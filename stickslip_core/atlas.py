@@ -1069,13 +1069,28 @@ def poincare_points(ds, method="nearest", **coords):
     return p.dropna("crossing", how="all")
 
 
+def model_name(ds):
+    """How an atlas's friction is modelled, for titles and summaries: "dry friction (exact)" or
+    "smoothed, eps = ..." (other systems: their name)."""
+    system = ds.attrs.get("system", "")
+    if system == "stickslip_exact":
+        return "dry friction (exact)"
+    if system == "stickslip":
+        if "eps" in ds.coords:
+            return "smoothed, eps swept"
+        eps = ds.attrs.get("eps")
+        return f"smoothed, eps = {float(eps):g}" if eps is not None else "smoothed"
+    return system
+
+
 def summary(ds):
     """Summary of an atlas (from ``open_atlas``): grid, counts per regime (per branch), failed
     points with their reasons, the cost distribution. A dict of plain Python values."""
     grid_dims = [d for d in ds.regime.dims]
     out = {"title": ds.attrs.get("title", ""), "source": ds.attrs.get("source", ""),
            "system": ds.attrs.get("system", ""), "mode": ds.attrs.get("mode", ""),
-           "date_created": ds.attrs.get("date_created", ""), "n_points": int(ds.regime.size), "grid": {}}
+           "date_created": ds.attrs.get("date_created", ""), "n_points": int(ds.regime.size), "grid": {},
+           "model": model_name(ds)}
     for d in grid_dims:
         c = ds[d].values
         if d == "branch":
@@ -1134,6 +1149,8 @@ def _counts(a):
 def format_summary(s, max_failed=20):
     """Plain-text rendering of ``summary``."""
     lines = [f"{s['title']}  ({s['source']}, system {s['system']}, mode {s['mode']}, made {s['date_created']})"]
+    if s.get("model") and s["model"] != s["system"]:
+        lines.append(f"model: {s['model']}")
     grid = "  x  ".join(f"{d} {g['size']}" for d, g in s["grid"].items())
     lines.append(f"grid: {grid} = {s['n_points']} points")
     for d, g in s["grid"].items():

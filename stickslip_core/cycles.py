@@ -40,7 +40,8 @@ class Cycle:
     point: (n,) the cycle's section point; period: crossings per period; time: the period in
     time; multipliers: (n - 1,) complex, the nontrivial Floquet multipliers by descending
     modulus; converged: Newton's residual reached ``tol``; residuals: |G|_inf per iteration;
-    stable: every nontrivial |mu| < 1; message: why Newton stopped."""
+    stable: every nontrivial |mu| < 1; message: why Newton stopped; divergence: (1/T) int tr J
+    over the period, log|det Phi| / T, which the product of the multipliers equals (Liouville)."""
     point: np.ndarray
     period: int
     time: float
@@ -48,6 +49,7 @@ class Cycle:
     converged: bool
     residuals: list = field(default_factory=list)
     message: str = ""
+    divergence: float = float("nan")     # the time average of tr J over one period (Liouville)
 
     @property
     def stable(self):
@@ -84,8 +86,8 @@ def field_at(sysm, p, x):
 
 
 def return_map(sysm, params, u, settings, section, p, t_max):
-    """P^p(u) and its Jacobian: ``(x_p, DP, T, status)`` with x_p the p-th crossing, DP (n, n)
-    the projected monodromy, T the return time. Two integrations: the state alone locates the
+    """P^p(u) and its Jacobian: ``(x_p, DP, T, tau, status)`` with x_p the p-th crossing, DP
+    (n, n) the projected monodromy, T the return time, tau the integral of tr J over it. Two integrations: the state alone locates the
     p-th crossing time T, then the state with the fundamental matrix (identity at u) runs to
     exactly T and is moved onto the section along the field (a first-order correction of the
     difference between the two runs' steps, of the size of their global error). status is
@@ -99,28 +101,28 @@ def return_map(sysm, params, u, settings, section, p, t_max):
         t_end = min(t + piece, t_max)
         code, t = st.step_to(t, t_end, True)
         if code != L.OK:
-            return None, None, t, L.STATUS_NAMES[code]
+            return None, None, t, 0.0, L.STATUS_NAMES[code]
         if t >= t_max:
-            return None, None, t, f"fewer than {p} returns within t = {t_max:.4g}"
+            return None, None, t, 0.0, f"fewer than {p} returns within t = {t_max:.4g}"
     T = float(st.poinc[p - 1, 0])
     st2 = Stepper(sysm, params, u, settings, method, n, None)
     st2.icfg[L.MONODROMY] = 1
-    st2.icfg[L.NEED_DIVERGENCE] = 0
     st2.z[n:n + n * n] = np.eye(n).ravel()          # columns of Phi, stored vector after vector
     code, _ = st2.step_to(0.0, T, False)
     if code != L.OK:
-        return None, None, T, L.STATUS_NAMES[code]
+        return None, None, T, 0.0, L.STATUS_NAMES[code]
+    tau = float(st2.z[-1])
     x = st2.z[:n].copy()
     Phi = st2.z[n:n + n * n].reshape(n, n).T        # Phi[:, j]: the j-th tangent vector
     k = section.index
     f = field_at(sysm, st2.p, x)
     if f[k] == 0.0 or not np.all(np.isfinite(Phi)):
-        return None, None, T, "the field is tangent to the section at the return"
+        return None, None, T, tau, "the field is tangent to the section at the return"
     dt = -(x[k] - section.value) / f[k]
     x = x + f * dt
     x[k] = section.value
     DP = Phi - np.outer(f, Phi[k]) / f[k]
-    return x, DP, T + dt, "ok"
+    return x, DP, T + dt, tau, "ok"
 
 
 def newton_cycle(sysm, params, u0, p, settings, section, t_guess, tol=None):
@@ -143,7 +145,7 @@ def newton_cycle(sysm, params, u0, p, settings, section, t_guess, tol=None):
     T = t_guess
     empty = np.full(n - 1, np.nan, complex)
     for _ in range(NEWTON_ITERATIONS):
-        x, DP, T_new, status = return_map(sysm, params, u, s_tight, section, p, 3.0 * max(T, 1e-9))
+        x, DP, T_new, tau, status = return_map(sysm, params, u, s_tight, section, p, 3.0 * max(T, 1e-9))
         if status != "ok":
             return Cycle(u, p, T, empty, False, res, f"return map failed: {status}")
         G = x[free] - u[free]
@@ -154,7 +156,8 @@ def newton_cycle(sysm, params, u0, p, settings, section, t_guess, tol=None):
         if r <= tol:
             mu = np.linalg.eigvals(A)
             mu = mu[np.argsort(-np.abs(mu), kind="stable")]
-            return Cycle(u, p, T, mu, True, res, f"converged in {len(res) - 1} Newton steps (residual {r:.1e})")
+            return Cycle(u, p, T, mu, True, res, f"converged in {len(res) - 1} Newton steps (residual {r:.1e})",
+                         tau / T_new)
         if len(res) >= 3 and r > 0.5 * res[-2]:
             return Cycle(u, p, T, empty, False, res, "Newton does not converge: no cycle near the returns")
         try:

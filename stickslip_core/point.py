@@ -113,17 +113,27 @@ def _interval(ex, settings):
 
 
 def _floquet_exponents(ex, cycle, n):
-    """The exponents of a confirmed cycle from its Floquet multipliers (exact; standard error 0),
-    where the multiplier is resolved; the averages elsewhere. The Kaplan-Yorke dimension
-    follows; divergence_mean stays the trajectory's average."""
+    """The exponents of a confirmed cycle: log|mu| / T from its Floquet multipliers where the
+    monodromy resolves them (exact; standard error 0), the zero one, and -inf for a multiplier
+    that is exactly 0 (a stick in the exact model). The others (the strong contractions of a
+    stick) keep their averages, shifted by one common constant so that a full spectrum sums to
+    the cycle's mean divergence (Liouville: prod mu = exp int tr J), which becomes
+    ``divergence_mean``. The Kaplan-Yorke dimension follows."""
     m = ex.values.size
-    fl = cycle.exponents(m)
-    ok = np.isfinite(fl) | (fl == -np.inf)
-    values = np.where(ok, fl, ex.values)
-    stderr = np.where(ok, 0.0, ex.stderr)
-    order = np.argsort(-np.nan_to_num(values, nan=-np.inf), kind="stable")
-    values, stderr = values[order], stderr[order]
-    return replace(ex, values=values, stderr=stderr, kaplan_yorke=kaplan_yorke(values, complete=(m == n)))
+    fl = cycle.exponents(n)
+    fin = np.sort(fl[np.isfinite(fl)])[::-1]
+    n_unres, n_zero = int(np.isnan(fl).sum()), int(np.isneginf(fl).sum())
+    lo, hi = min(fin.size, m), min(fin.size + n_unres, m)
+    unres = ex.values[lo:hi].copy()
+    div = cycle.divergence
+    full = m == n and n_zero == 0
+    if full and unres.size and math.isfinite(div) and np.all(np.isfinite(unres)):
+        unres += (div - float(fin.sum()) - float(unres.sum())) / unres.size
+    values = np.concatenate([fin[:m], unres, np.full(m - hi, -np.inf)])
+    stderr = np.concatenate([np.zeros(lo), ex.stderr[lo:hi], np.zeros(m - hi)])
+    div_mean = div if (full and math.isfinite(div)) else ex.divergence_mean
+    return replace(ex, values=values, stderr=stderr, kaplan_yorke=kaplan_yorke(values, complete=(m == n)),
+                   divergence_mean=div_mean)
 
 
 def at_rest(run):

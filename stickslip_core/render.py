@@ -19,7 +19,9 @@ from pathlib import Path
 
 import numpy as np
 
+from .atlas import model_name
 from .errors import InputError
+from .compare import AGREEMENT
 from .regimes import REGIMES
 
 DPI = 150
@@ -517,6 +519,8 @@ def _atlas_title(ds, what, swept):
     if not isinstance(scene, str) or "\n" in scene or len(scene) > 60:
         scene = ""      # the scene's YAML text, not its name
     head = f"{scene}: {what}" if isinstance(scene, str) and scene else what
+    if ds.attrs.get("system") in ("stickslip", "stickslip_exact"):
+        head += f" ({model_name(ds)})"
     fixed = _param_text(_fixed_params(ds, exclude=swept), width=100)
     return head + ("\n" + fixed if fixed else "")
 
@@ -897,6 +901,81 @@ def make_regime_map(ds):
                      label=f"{n.replace('_', '-')} ({int(np.sum(codes == k))})") for k, n in present]
     fig.legend(handles=handles, loc="outside right upper", fontsize=8, title="regime", title_fontsize=8)
     fig.suptitle(_atlas_title(ds, "regimes", swept), fontsize=9)
+    return fig
+
+
+AGREEMENT_COLOURS = {"agree": "#f0f0f0", "regime": "#d62728", "period": "#ff9896", "lambda1": "#1f77b4",
+                     "not_comparable": "#b15dc9"}
+
+
+def disagreement_map(agr, outpath, formats=FORMATS, dpi=DPI):
+    """Where two atlases of one grid differ (``compare.agreement``): regime, period, lambda1
+    beyond its errors, not comparable (undetermined or failed on a side), agree."""
+    return save(make_disagreement_map(agr), outpath, formats, dpi)
+
+
+def make_disagreement_map(agr):
+    from matplotlib.colors import BoundaryNorm, ListedColormap
+    from matplotlib.patches import Patch
+    codes = np.asarray(agr.agreement.values)
+    cmap = ListedColormap([AGREEMENT_COLOURS[n] for n in AGREEMENT])
+    norm = BoundaryNorm(np.arange(len(AGREEMENT) + 1) - 0.5, len(AGREEMENT))
+    swept = list(agr.agreement.dims)
+    fig = _figure(7.5, 5.6 if len(swept) == 2 else 2.6)
+    ax = fig.add_subplot()
+    if len(swept) == 2:
+        x, y = swept[1], swept[0]
+        data = agr.agreement.transpose(y, x).values.astype(float)
+        ax.pcolormesh(_edges(agr[x].values), _edges(agr[y].values), data, cmap=cmap, norm=norm, gid="agreement",
+                      rasterized=True)
+        _set_scales(ax, agr, x, y)
+        ax.set_ylabel(tex(y))
+    else:
+        x = swept[0]
+        ax.pcolormesh(_edges(agr[x].values), [0, 1], codes[None, :].astype(float), cmap=cmap, norm=norm,
+                      gid="agreement")
+        ax.set_yticks([])
+        _set_scales(ax, agr, x)
+    ax.set_xlabel(tex(x))
+    handles = [Patch(facecolor=AGREEMENT_COLOURS[n], edgecolor="0.4", lw=0.4,
+                     label=f"{n.replace('_', ' ')} ({int(np.sum(codes == k))})") for k, n in enumerate(AGREEMENT)
+               if np.any(codes == k)]
+    fig.legend(handles=handles, loc="outside right upper", fontsize=8, title="differs in", title_fontsize=8)
+    fig.suptitle(f"{agr.attrs.get('a', 'a')} against {agr.attrs.get('b', 'b')}", fontsize=9)
+    return fig
+
+
+def eps_convergence_map(conv, outpath, formats=FORMATS, dpi=DPI):
+    """log10 of the smallest eps from which the smoothed law agrees with dry friction at every
+    larger eps (``compare.eps_convergence``); white: not by the largest eps swept."""
+    return save(make_eps_convergence_map(conv), outpath, formats, dpi)
+
+
+def make_eps_convergence_map(conv):
+    import matplotlib
+    v = np.log10(np.asarray(conv.eps_converged.values, float))
+    dims = list(conv.eps_converged.dims)
+    eps = np.asarray(conv.eps.values, float)
+    cmap = matplotlib.colormaps["viridis"].with_extremes(bad="white")
+    fig = _figure(7.5, 5.6 if len(dims) == 2 else 3.0)
+    ax = fig.add_subplot()
+    lo, hi = float(np.log10(eps.min())), float(np.log10(eps.max()))
+    if len(dims) == 2:
+        x, y = dims[1], dims[0]
+        data = np.log10(np.asarray(conv.eps_converged.transpose(y, x).values, float))
+        mesh = ax.pcolormesh(_edges(conv[x].values), _edges(conv[y].values), np.ma.masked_invalid(data), cmap=cmap,
+                             vmin=lo, vmax=hi, gid="eps_converged")
+        ax.set_ylabel(tex(y))
+    else:
+        x = dims[0]
+        mesh = ax.pcolormesh(_edges(conv[x].values), [0, 1], np.ma.masked_invalid(v[None, :]), cmap=cmap,
+                             vmin=lo, vmax=hi, gid="eps_converged")
+        ax.set_yticks([])
+    ax.set_xlabel(tex(x))
+    n_not = int(np.sum(~np.isfinite(v)))
+    fig.colorbar(mesh, ax=ax, label=r"$\log_{10}\,\varepsilon$ from which smoothed = dry friction"
+                 + f"  (white: not by {eps.max():g}, {n_not} cells)")
+    fig.suptitle("where the smoothed law converges to dry friction", fontsize=9)
     return fig
 
 

@@ -33,6 +33,7 @@ shell.prefix("set -euo pipefail; export HDF5_USE_FILE_LOCKING=FALSE; ")
 wildcard_constraints:
     scene="[A-Za-z0-9_+-]+",
     point="[A-Za-z0-9_+-]+",
+    comparison="[A-Za-z0-9_+-]+",
     key="[0-9a-f]{20}",
     figure="|".join(FIGURES),
 
@@ -79,6 +80,7 @@ LOGS = config["logs"].rstrip("/")
 RANKS = int(config["mpi"]["ranks"])
 LAUNCHER = config["mpi"]["launcher"]
 FORMATS = list(config["formats"])
+FORMATS_ARG = ",".join(FORMATS)
 
 
 def find_file(path):
@@ -168,14 +170,13 @@ def resolve_scene(name, entry, target_default):
     except InputError as exc:
         raise config_error(f"{field}.scene", f"{path}: {exc}")
     needs, exponents = figure_needs(entry["figures"], n_state)
-    doc["needs"] = needs
-    if exponents:
-        settings["stop_when_periodic"] = False
-        if not settings.get("target_stderr"):
+    if entry["figures"]:        # no figures: computed for a comparison, as the scene file says
+        doc["needs"] = needs
+        settings["stop_when_periodic"] = not exponents
+        if exponents and not settings.get("target_stderr"):
             settings["target_stderr"] = target_default
-    else:
-        settings["stop_when_periodic"] = True
-        settings.pop("target_stderr", None)
+        if not exponents:
+            settings.pop("target_stderr", None)
     settings.update(entry.get("settings", {}))
     doc["settings"] = settings
     try:
@@ -207,6 +208,25 @@ for _name, _entry in config["scenes"].items():
         if "bifurcation" not in _entry["figures"]:
             raise config_error(f"scenes.{_name}.overlay", "is drawn on the bifurcation diagram only",
                                "figures with bifurcation")
+
+
+COMPARISONS = config["comparisons"]
+for _name, _cmp in COMPARISONS.items():
+    for _side in ("a", "b"):
+        if _cmp[_side] not in SCENES:
+            raise config_error(f"comparisons.{_name}.{_side}", f"unknown scene {_cmp[_side]!r}", ", ".join(SCENES))
+    if _name in SCENES:
+        raise config_error(f"comparisons.{_name}", "is also a scene name (both write results/NAME/)",
+                           "names not in scenes")
+
+
+def comparison_stem(name):
+    return "eps_convergence" if COMPARISONS[name].get("eps") else "disagreement"
+
+
+def comparison_outputs(name):
+    stem = f"{RESULTS}/{name}/{comparison_stem(name)}"
+    return [f"{stem}.{fmt}" for fmt in FORMATS] + [f"{stem}.nc", f"{stem}.json"]
 
 
 # --------------------------------------------------------------------------------- points
@@ -324,6 +344,8 @@ def all_targets():
         out.append(f"{RESULTS}/{name}/summary.txt")
     for name in POINTS:
         out += point_outputs(name)
+    for name in COMPARISONS:
+        out += comparison_outputs(name)
     return out
 
 

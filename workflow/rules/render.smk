@@ -19,6 +19,30 @@ rule render:
         "{params.options} > {log} 2>&1"
 
 
+rule compare:
+    """Two atlases of one grid compared cell by cell (`stickslip compare`): the disagreement map
+    (or, with eps, the eps-convergence map), its data and its counts."""
+    input:
+        a=lambda wildcards: f"{RESULTS}/{COMPARISONS[wildcards.comparison]['a']}/atlas.nc",
+        b=lambda wildcards: f"{RESULTS}/{COMPARISONS[wildcards.comparison]['b']}/atlas.nc",
+    output:
+        figures=[f"{RESULTS}/{{comparison}}/{{stem}}.{fmt}" for fmt in FORMATS],
+        data=f"{RESULTS}/{{comparison}}/{{stem}}.nc",
+        summary=f"{RESULTS}/{{comparison}}/{{stem}}.json",
+    wildcard_constraints:
+        stem="disagreement|eps_convergence",
+    conda:
+        ENV
+    log:
+        f"{LOGS}/compare/{{comparison}}.{{stem}}.log",
+    params:
+        eps=lambda wildcards: "--eps" if COMPARISONS[wildcards.comparison].get("eps") else "",
+        outdir=lambda wildcards: f"{RESULTS}/{wildcards.comparison}",
+    shell:
+        "stickslip compare {input.a} {input.b} --out {params.outdir} --name {wildcards.stem} {params.eps} "
+        "--formats {FORMATS_ARG} --json > {output.summary} 2> {log}"
+
+
 rule point:
     """One of the paper's point figures: `stickslip point` with all exponents and their
     running history, the JSON result and the point's figures in results/NAME/."""

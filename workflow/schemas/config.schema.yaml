@@ -67,6 +67,24 @@ properties:
     type: object
     propertyNames: {$ref: "#/$defs/name"}
     additionalProperties: {$ref: "#/$defs/scene_entry"}
+  comparisons:
+    description: >-
+      Pairs of atlases of one grid compared cell by cell (stickslip compare), each into
+      results/NAME/: a disagreement map (regime, period, lambda1 beyond its errors) with its
+      counts, or with eps true an eps-convergence map (a sweeps eps besides b's grid; b is the
+      exact model's atlas).
+    type: object
+    propertyNames: {$ref: "#/$defs/name"}
+    additionalProperties:
+      type: object
+      additionalProperties: false
+      required: [a, b]
+      properties:
+        a: {description: "scene name (results/A/atlas.nc)", type: string}
+        b: {description: "scene name of the same grid", type: string}
+        eps: {description: "a sweeps eps: the smallest eps from which each cell agrees with b", type: boolean,
+              default: false}
+    default: {}
   points_file:
     description: YAML file of the paper's point figures (name -> parameters, initial state, settings).
     type: string
@@ -100,9 +118,10 @@ $defs:
           Figures to draw; they decide what the sweep computes: bifurcation (section points, no
           tangent vectors, stop once periodic), chaos_map (lambda1: one tangent vector, averaging
           until the regime is decided), regime_map (two exponents, to tell hyperchaos from chaos),
-          period_map (periods only).
+          period_map (periods only). Empty: the scene is computed as its file says (needs,
+          settings) for a comparison, and no figure is drawn.
         type: array
-        minItems: 1
+        minItems: 0
         uniqueItems: true
         items: {enum: [bifurcation, chaos_map, regime_map, period_map]}
       friction:

@@ -1,0 +1,139 @@
+"""Two atlases of one grid set side by side: where their regimes, periods and largest exponents
+differ (the disagreement of dry friction and its smoothed law, of two tolerances, of two
+branches), and over an eps axis, from which eps on a smoothed atlas agrees with the exact one.
+
+A cell agrees when both regimes are decided and equal, periods included, and lambda1 differs
+by no more than its combined confidence half-width, t sqrt(s_a^2 + s_b^2) (t: Student's t at
+the atlases' confidence and batches, ``lyapunov.quantile``). A cell where either side is
+undetermined or failed is not comparable, and says so, rather than counting as agreement.
+"""
+import json
+
+import numpy as np
+
+from .atlas import model_name
+from .errors import InputError
+from .lyapunov import quantile
+from .regimes import CODE, REGIMES
+from .settings import Settings
+
+AGREEMENT = ("agree", "regime", "period", "lambda1", "not_comparable")
+_NOT_DECIDED = [CODE[n] for n in ("undetermined", "failed", "escaped")]
+
+
+def _codes(ds):
+    """Regime codes (int) whether the atlas was opened decoded or not."""
+    name = "regime_code" if "regime_code" in ds else "regime"
+    v = np.asarray(ds[name].values)
+    if v.dtype.kind in "iu":
+        return v.astype(np.int64)
+    lookup = {n: i for i, n in enumerate(REGIMES)}
+    return np.vectorize(lambda s: lookup.get(str(s), -1))(v).astype(np.int64)
+
+
+def _lambda(ds):
+    if "lambda_max" in ds:
+        return np.asarray(ds.lambda_max.values, float), np.asarray(ds.lambda_max_stderr.values, float)
+    if "spectrum" in ds:
+        return (np.asarray(ds.spectrum.isel(exponent=0).values, float),
+                np.asarray(ds.spectrum_stderr.isel(exponent=0).values, float))
+    return None, None
+
+
+def _grid(ds):
+    return [d for d in ds["regime"].dims]
+
+
+def _t(ds):
+    st = json.loads(ds.attrs.get("settings", "{}"))
+    keep = {k: st[k] for k in ("confidence", "n_batches") if k in st}
+    return quantile(Settings(**keep))
+
+
+def agreement(a, b):
+    """Per cell of two atlases over the same grid (same dimension names and values): an
+    ``xarray.Dataset`` with ``agreement`` (int8 flags ``AGREEMENT``: agree, regime differs,
+    period differs, lambda1 differs beyond its errors, not comparable), both regimes and periods,
+    lambda1 of each with the difference and its combined half-width. Raises ``InputError``
+    naming the atlas when the grids differ."""
+    import xarray as xr
+    ga, gb = _grid(a), _grid(b)
+    if ga != gb:
+        raise InputError("atlas", f"grids differ: {ga} against {gb}", "two atlases over the same dimensions")
+    for d in ga:
+        if not np.array_equal(np.asarray(a[d].values), np.asarray(b[d].values)):
+            raise InputError("atlas", f"coordinate {d} differs between the atlases", "the same grid values")
+    ca, cb = _codes(a), _codes(b)
+    pa, pb = np.asarray(a.period.values), np.asarray(b.period.values)
+    la, sa = _lambda(a)
+    lb, sb = _lambda(b)
+    flag = np.zeros(ca.shape, np.int8)
+    if la is not None and lb is not None:
+        half = np.hypot(_t(a) * sa, _t(b) * sb)
+        diff = la - lb
+        beyond = np.abs(diff) > half
+        flag[beyond] = AGREEMENT.index("lambda1")
+    else:
+        half = diff = np.full(ca.shape, np.nan)
+    periodic = (ca == CODE["periodic"]) & (cb == CODE["periodic"])
+    flag[periodic & (pa != pb)] = AGREEMENT.index("period")
+    flag[ca != cb] = AGREEMENT.index("regime")
+    flag[np.isin(ca, _NOT_DECIDED) | np.isin(cb, _NOT_DECIDED)] = AGREEMENT.index("not_comparable")
+    coords = {d: a[d] for d in ga}
+    flags = {"flag_values": np.arange(len(AGREEMENT), dtype=np.int8), "flag_meanings": " ".join(AGREEMENT)}
+    regime_flags = {"flag_values": np.arange(len(REGIMES), dtype=np.int8), "flag_meanings": " ".join(REGIMES)}
+    out = xr.Dataset(
+        {"agreement": (ga, flag, dict(long_name="how the two atlases' cells differ", units="1", **flags)),
+         "regime_a": (ga, ca.astype(np.int8), dict(long_name=f"regime, {model_name(a)}", units="1", **regime_flags)),
+         "regime_b": (ga, cb.astype(np.int8), dict(long_name=f"regime, {model_name(b)}", units="1", **regime_flags)),
+         "period_a": (ga, pa, dict(long_name=f"period, {model_name(a)}", units="1")),
+         "period_b": (ga, pb, dict(long_name=f"period, {model_name(b)}", units="1")),
+         "lambda_diff": (ga, diff, dict(long_name="lambda1 of a minus lambda1 of b", units="1")),
+         "lambda_half_width": (ga, half, dict(long_name="combined confidence half-width of lambda_diff",
+                                              units="1"))},
+        coords=coords,
+        attrs={"a": model_name(a), "b": model_name(b), "title": f"{model_name(a)} against {model_name(b)}"})
+    return out
+
+
+def counts(agr):
+    """{flag name: number of cells}."""
+    v = np.asarray(agr.agreement.values).ravel()
+    return {name: int(np.sum(v == i)) for i, name in enumerate(AGREEMENT)}
+
+
+def eps_convergence(smooth, exact):
+    """Per cell: the smallest eps of ``smooth`` (an atlas with an ``eps`` axis beside the grid of
+    ``exact``) from which every larger eps agrees with the exact model (``agreement``); NaN
+    where even the largest does not. An ``xarray.Dataset`` with ``eps_converged`` and
+    ``agreement`` (cell x eps)."""
+    import xarray as xr
+    if "eps" not in smooth.dims:
+        raise InputError("atlas", "the smoothed atlas has no eps axis", "a scene sweeping eps")
+    grid = [d for d in smooth["regime"].dims if d != "eps"]
+    if grid != _grid(exact):
+        raise InputError("atlas", f"grids differ: {grid} (besides eps) against {_grid(exact)}",
+                         "the exact atlas's dimensions")
+    eps = np.asarray(smooth.eps.values, float)
+    order = np.argsort(eps)
+    flags = []
+    for i in order:
+        one = smooth.isel(eps=i).drop_vars("eps")
+        one.attrs = dict(smooth.attrs)
+        flags.append(agreement(one.transpose(*grid, ...), exact).agreement.values)
+    f = np.stack(flags, axis=-1)                         # cell..., eps ascending
+    ok = f == AGREEMENT.index("agree")
+    tail = np.flip(np.logical_and.accumulate(np.flip(ok, axis=-1), axis=-1), axis=-1)
+    first = np.where(tail.any(axis=-1), np.argmax(tail, axis=-1), -1)
+    conv = np.where(first >= 0, eps[order][np.maximum(first, 0)], np.nan)
+    coords = {d: exact[d] for d in grid}
+    coords["eps"] = eps[order]
+    return xr.Dataset(
+        {"eps_converged": (grid, conv, {"long_name": "smallest eps from which the smoothed law agrees with dry "
+                                                      "friction at every larger eps (nan: not by the largest)",
+                                        "units": "1"}),
+         "agreement": (grid + ["eps"], f.astype(np.int8),
+                       {"long_name": "agreement with the exact model", "units": "1",
+                        "flag_values": np.arange(len(AGREEMENT), dtype=np.int8),
+                        "flag_meanings": " ".join(AGREEMENT)})},
+        coords=coords, attrs={"title": "where smoothing converges to dry friction"})
