@@ -38,7 +38,8 @@ import rule_2026_12 as old_rule  # noqa: E402
 from stickslip_core.lyapunov import batch_stderr, exponents_from_run, quantile  # noqa: E402
 from stickslip_core.orbit import run_orbit  # noqa: E402
 from stickslip_core.point import at_rest, compute_point  # noqa: E402
-from stickslip_core.regimes import REGIMES, TORUS_DIGITS, birkhoff_digits, decide, zero_one_k  # noqa: E402
+from stickslip_core.regimes import (K_REGULAR, REGIMES, TORUS_DIGITS, TORUS_DIGITS_01, birkhoff_digits,  # noqa: E402
+                                    decide, zero_one_k)
 from stickslip_core.settings import Settings  # noqa: E402
 from stickslip_core.systems import get_system  # noqa: E402
 
@@ -56,13 +57,14 @@ CANDIDATES = {
     "new 200..6400": dict(transient=TRANSIENT, time=200, max_time=6400, exponents=2, n_batches=20),
     "new 200..12800": dict(transient=TRANSIENT, time=200, max_time=12800, exponents=2, n_batches=20),
     "new 400..12800": dict(transient=TRANSIENT, time=400, max_time=12800, exponents=2, n_batches=20),
+    "new 200..25600": dict(transient=TRANSIENT, time=200, max_time=25600, exponents=2, n_batches=20),
     "new 200..12800, 0.99": dict(transient=TRANSIENT, time=200, max_time=12800, exponents=2, n_batches=20,
                                  confidence=0.99),
 }
 REF_FIELDS = ("cell", "xi2", "gamma", "label", "period", "label_half", "period_half", "lambda1", "stderr1", "lambda2",
               "stderr2", "digits", "cpu_s", "reference")
 FIELDS = ("candidate", "cell", "xi2", "gamma", "reference", "label", "period", "lambda1", "stderr1", "lambda2",
-          "ref_lambda2", "digits", "averaged_time", "cpu_s")
+          "ref_lambda2", "ref_stderr2", "digits", "averaged_time", "cpu_s")
 
 
 def cells(n, seed):
@@ -98,7 +100,7 @@ def reference_cell(args):
 
 
 def candidate_cell(args):
-    system, name, cell, ref, ref_lam2 = args
+    system, name, cell, ref, ref_lam2, ref_se2 = args
     i, xi2, gamma = cell
     kw = dict(CANDIDATES[name])
     rule = kw.pop("rule", "new")
@@ -120,7 +122,7 @@ def candidate_cell(args):
     cpu = time.process_time() - c0
     return {"candidate": name, "cell": i, "xi2": xi2, "gamma": gamma, "reference": ref, "label": lab,
             "period": lab.split(":")[1] if ":" in lab else 0, "lambda1": lam, "stderr1": se, "lambda2": lam2,
-            "ref_lambda2": ref_lam2, "digits": digits,
+            "ref_lambda2": ref_lam2, "ref_stderr2": ref_se2, "digits": digits,
             "averaged_time": T, "cpu_s": cpu}
 
 
@@ -193,9 +195,11 @@ def summary(rows):
         wrong_period = sum(1 for r in wrong if coarse(r["label"]) == coarse(r["reference"]))
         per = [r for r in rs if coarse(r["label"]) == "periodic" and coarse(r["reference"]) == "periodic"]
         dl2 = [abs(float(r["lambda2"]) - float(r["ref_lambda2"])) for r in per]
+        beyond = sum(abs(float(r["lambda2"]) - float(r["ref_lambda2"])) > max(1e-3, 3 * float(r["ref_stderr2"]))
+                     for r in per)
         out[name] = dict(n=len(rs), wrong=len(wrong), wrong_period=wrong_period, undetermined=len(und),
                          n_periodic=len(per), lambda2_dev=max(dl2) if dl2 else float("nan"),
-                         lambda2_over=sum(d > 1e-3 for d in dl2),
+                         lambda2_over=sum(d > 1e-3 for d in dl2), lambda2_beyond=beyond,
                          mean=statistics.fmean(cpu), median=statistics.median(cpu), conf=conf,
                          examples=wrong[:6])
     return out
@@ -230,13 +234,14 @@ def markdown(ref, rows, sums, args, torus=()):
         "labels are counted apart (they are not wrong, they say the budget ran out).",
         "",
         "| candidate | cells | mislabelled | of which period only | undetermined | mean CPU s | median CPU s | "
-        "periodic: max abs(lambda2 - long average), cells over 1e-3 |",
+        "periodic: max abs(lambda2 - long average); cells over 1e-3; over both 1e-3 and 3 standard errors |",
         "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
     ]
     for name, s in sums.items():
         lines.append(f"| {name} | {s['n']} | {s['wrong']} ({100 * s['wrong'] / s['n']:.1f}%) | {s['wrong_period']} | "
                      f"{s['undetermined']} ({100 * s['undetermined'] / s['n']:.1f}%) | {s['mean']:.3f} | "
-                     f"{s['median']:.3f} | {s['lambda2_dev']:.1e}, {s['lambda2_over']} of {s['n_periodic']} |")
+                     f"{s['median']:.3f} | {s['lambda2_dev']:.1e}; {s['lambda2_over']}; {s['lambda2_beyond']} of "
+                     f"{s['n_periodic']} |")
     lines += ["", "Settings: `time` is the first checkpoint, the second number the cap (`max_time`); the rule "
               "asks again at every doubling. Confidence 0.999 unless named. The old rule is that of 2026-12-18 "
               "(`benchmarks/rule_2026_12.py`) at that day's default map settings (time 400, target_stderr "
@@ -266,8 +271,15 @@ def markdown(ref, rows, sums, args, torus=()):
                   "| case | T | samples | returns | digits (strobe) | digits (section) | 0-1 K | lambda1 +- |",
                   "| --- | ---: | ---: | ---: | ---: | ---: | ---: | --- |"]
         for r in torus:
-            lines.append(f"| {r['case']} | {r['T']} | {r['samples']} | {r['returns']} | {r['strobe']:.1f} | "
+            lines.append(f"| {r['case']} | {r['T']:g} | {r['samples']:g} | {r['returns']:g} | {r['strobe']:.1f} | "
                          f"{r['section']:.1f} | {r['k01']:.2f} | {r['lambda1']:.4f} +- {r['half']:.4f} |")
+        lines += ["", f"The rule's torus test (digits >= {TORUS_DIGITS}, or >= {TORUS_DIGITS_01} with K <= "
+                  f"{K_REGULAR}) first passes:", ""]
+        for case in dict.fromkeys(r["case"] for r in torus):
+            ok = [r for r in torus if r["case"] == case and (r["strobe"] >= TORUS_DIGITS or (
+                r["strobe"] >= TORUS_DIGITS_01 and r["k01"] <= K_REGULAR))]
+            lines.append(f"* {case}: " + (f"at T = {ok[0]['T']:g} ({ok[0]['samples']:g} samples, "
+                                          f"{ok[0]['returns']:g} section returns)" if ok else "never (as it must)"))
         lines.append("")
     dig = [(coarse(r["reference"]), float(r["digits"])) for r in good if r["digits"] not in ("", "nan")]
     lines += ["## The Birkhoff test's digits at 4e4 time units", "",
@@ -292,6 +304,7 @@ def main(argv=None):
                     help="the smoothed law at eps 1e3 (docs/regimes.md) or dry friction (docs/regimes_dry.md)")
     ap.add_argument("--docs", default="", help="the page to write (default: docs/regimes.md or regimes_dry.md)")
     ap.add_argument("--no-torus", action="store_true", help="leave out the torus tests' table")
+    ap.add_argument("--report-only", action="store_true", help="rewrite the page from the CSV files")
     args = ap.parse_args(argv)
     cs = cells(args.cells, args.seed)
     tag = "_dry" if args.system == "stickslip_exact" else ""
@@ -327,15 +340,28 @@ def main(argv=None):
     good = [r for r in ref if r["reference"] != "ambiguous"]
     names = [n for n in CANDIDATES if not args.candidates or n in args.candidates.split(",")]
     jobs = [(args.system, name, (int(r["cell"]), float(r["xi2"]), float(r["gamma"])), r["reference"],
-             float(r["lambda2"])) for name in names for r in good]
-    with Pool(args.jobs) as pool:
-        rows = list(pool.imap(candidate_cell, jobs, chunksize=4))
-    write_csv(OUT / f"regimes{tag}.csv", FIELDS, rows)
+             float(r["lambda2"]), float(r["stderr2"])) for name in names for r in good]
+    if args.report_only:
+        rows = read_csv(OUT / f"regimes{tag}.csv")
+        refs = {r["cell"]: r for r in ref}
+        for r in rows:
+            r.setdefault("ref_stderr2", refs[r["cell"]]["stderr2"])
+    else:
+        with Pool(args.jobs) as pool:
+            rows = list(pool.imap(candidate_cell, jobs, chunksize=4))
+        write_csv(OUT / f"regimes{tag}.csv", FIELDS, rows)
     sums = summary(rows)
     print(f"{'candidate':<26} {'cells':>5} {'wrong':>6} {'undet':>6} {'mean s':>7} {'median s':>8}")
     for name, s in sums.items():
         print(f"{name:<26} {s['n']:>5} {s['wrong']:>6} {s['undetermined']:>6} {s['mean']:>7.3f} {s['median']:>8.3f}")
-    torus = torus_rows() if not (args.no_torus or tag) else ()
+    torus_csv = OUT / "regimes_torus.csv"
+    if args.no_torus or tag:
+        torus = ()
+    elif args.report_only and torus_csv.exists():
+        torus = [{k: (v if k == "case" else float(v)) for k, v in r.items()} for r in read_csv(torus_csv)]
+    else:
+        torus = torus_rows()
+        write_csv(torus_csv, list(torus[0]), torus)
     docs = args.docs or str(ROOT / "docs" / f"regimes{tag}.md")
     Path(docs).write_text(markdown(ref, rows, sums, args, torus))
 

@@ -38,6 +38,19 @@ def batch_stderr(logs, times, n_batches):
     return float(np.std(rates, ddof=1) / np.sqrt(len(rates)))
 
 
+def recent_rate(run, fraction=0.5):
+    """lambda1 over the most recent ``fraction`` of an ``OrbitRun``'s averaging segments, and its
+    batch-means standard error (inf when there are too few segments)."""
+    logs, times = run.seg_logs, run.seg_time
+    k = len(times)
+    if logs is None or logs.shape[1] == 0 or k == 0:
+        return float("nan"), float("inf")
+    j = k - max(1, int(round(fraction * k)))
+    T = float(np.sum(times[j:]))
+    lam = float(np.sum(logs[j:, 0]) / T) if T > 0 else float("nan")
+    return lam, batch_stderr(logs[j:, 0], times[j:], run.settings.n_batches)
+
+
 def quantile(settings):
     """Student's t for the two-sided ``settings.confidence`` with n_batches - 1 degrees of
     freedom: the half-width of an exponent's confidence interval in standard errors."""

@@ -10,7 +10,9 @@ The codes are the atlas's CF flag values. At each checkpoint of the averaging (`
    approached by the orbit, or a saddle that the orbit stays on (the symmetric-subspace cycles
    of the paper's Figs. 3, 6, 10: ``transversally_unstable``, not chaos, whatever lambda1 says).
 3. ``equilibrium`` where lambda1's upper confidence bound is below minus the resolution floor;
-   ``chaotic`` once its lower bound is above the floor (``hyperchaotic``: lambda2's too). The
+   ``chaotic`` once its lower bound is above the floor over the whole window and over its recent
+   half (a chaotic transient that ends in a cycle fails the second; ``hyperchaotic``: lambda2's
+   bound too). The
    bounds are mean -+ t s, s the batch-means standard error (Flyvbjerg & Petersen 1989) and t
    Student's quantile with n_batches - 1 degrees of freedom.
    No absolute band decides: an exponent many standard errors above zero is positive however
@@ -28,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .cycles import Cycle, cycle_of_orbit, section_of
-from .lyapunov import quantile
+from .lyapunov import quantile, recent_rate
 
 REGIMES = ("failed", "escaped", "equilibrium", "periodic", "quasi_periodic", "chaotic", "hyperchaotic",
            "aperiodic", "undetermined")
@@ -143,7 +145,10 @@ def decide(run, exponents=None, at_rest=False, confirm_cycles=True):
                                                "converging to a fixed point")
     if m:
         lo1 = lam[0] - tq * se[0]
-        if lo1 > floor:
+        lam_r, se_r = recent_rate(run)
+        # Chaos is a statement about the attractor: the recent half of the window must show it
+        # too, or a chaotic transient that has just settled onto a cycle is called chaotic.
+        if lo1 > floor and lam_r - tq * se_r > floor:
             if m >= 2 and np.isfinite(se[1]) and lam[1] - tq * se[1] > floor:
                 return Regime("hyperchaotic", 0, False, f"lambda1, lambda2 > {floor:g} at {st.confidence:g}")
             return Regime("chaotic", 0, False, f"lambda1 = {lam[0]:.3g} +- {tq * se[0]:.2g} > {floor:g} at "

@@ -863,6 +863,24 @@ def regime_map(ds, outpath, formats=FORMATS, dpi=DPI):
     return save(make_regime_map(ds), outpath, formats, dpi)
 
 
+MAX_LABELLED_CELLS = 900
+
+
+def _label_periods(ax, ds, swept, branch):
+    """Each periodic cell's period written in it, on grids small enough to read them."""
+    if "period" not in ds:
+        return
+    x, y = swept
+    per = _grid(ds["period"], swept, branch)
+    if per.size > MAX_LABELLED_CELLS:
+        return
+    size = max(3.0, min(7.0, 140.0 / max(per.shape)))
+    for (j, i), p in np.ndenumerate(per):
+        if p > 0:
+            ax.text(float(ds[x].values[i]), float(ds[y].values[j]), str(int(p)), ha="center", va="center",
+                    fontsize=size, color="white", gid="period_label")
+
+
 def make_regime_map(ds):
     from matplotlib.colors import BoundaryNorm, ListedColormap
     from matplotlib.patches import Patch
@@ -891,6 +909,7 @@ def make_regime_map(ds):
         for ax, branch in zip(axes, branches):
             ax.pcolormesh(_edges(ds[x].values), _edges(ds[y].values), np.ma.masked_invalid(_grid(data, swept, branch)),
                           cmap=cmap, norm=norm, gid="regime", rasterized=True)
+            _label_periods(ax, ds, swept, branch)
             _set_scales(ax, ds, x, y)
             ax.set_xlabel(tex(x))
             if branch is not None:

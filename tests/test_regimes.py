@@ -145,11 +145,21 @@ def test_a_torus_is_decided_quasi_periodic():
     assert "Birkhoff" in r.message
 
 
+@pytest.mark.extensive
+@pytest.mark.parametrize("time", [5000.0, 20000.0])
+def test_the_fig24_torus_stays_a_torus_at_long_times(time):
+    """Fig. 24 at time 5000 and 20000 (the issue's floor, with 2000 above): quasi-periodic."""
+    r = compute_point("stickslip", FIG24, (0, 0, 0.2, 0), Settings(transient=500, time=time, exponents=2))
+    assert r.regime == "quasi_periodic", r.message
+
+
 def test_a_weakly_chaotic_cell_is_decided_chaotic():
     """The chaos map's cell xi2 = 0.2, gamma = 1.2: lambda1 = 0.0065 +- 0.0007 over 8000 time
     units, called quasi-periodic by the 4-standard-error band at the map's 400. The decision
-    rule averages on until lambda1's lower confidence bound is above the floor: chaotic."""
-    r = compute_point("stickslip", dict(FAMILY, xi2=0.2, gamma=1.2), X0, Settings(**MAP))
+    rule averages on until lambda1's lower confidence bound is above the floor over the whole
+    window and its recent half: chaotic (given a cap of 25600; at the map's 12800 it may stay
+    undetermined, never quasi-periodic)."""
+    r = compute_point("stickslip", dict(FAMILY, xi2=0.2, gamma=1.2), X0, Settings(**dict(MAP, max_time=25600)))
     assert r.regime == "chaotic", r.message
     assert 0.003 < r.exponents[0] < 0.012
     assert r.averaged_time > 400.0

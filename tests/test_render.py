@@ -217,6 +217,15 @@ def test_regime_map_colours_follow_the_cf_flags():
         assert f"{REGIMES[k].replace('_', '-')} ({int(np.sum(codes == k))})" in labels
 
 
+def test_regime_map_writes_each_cycles_period_in_its_cell():
+    ds = atlas_2d()
+    fig = render.make_regime_map(ds)
+    texts = [t for t in fig.axes[0].texts if t.get_gid() == "period_label"]
+    per = ds["period"].values
+    assert len(texts) == int(np.sum(per > 0)) > 0
+    assert sorted(int(t.get_text()) for t in texts) == sorted(int(p) for p in per[per > 0])
+
+
 def test_regime_codes_read_flag_meanings_not_positions():
     ds = atlas_1d()
     # Same regimes, stored with a permuted code table.
