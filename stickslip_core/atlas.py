@@ -610,6 +610,7 @@ def verify_chunk(path):
     path = Path(path)
     if not path.is_file():
         raise InputError("CHUNK", f"no such file: {str(path)!r}", "chunk files of stickslip sweep")
+    check_file_hash(path)
     try:
         with h5netcdf.File(path, "r") as f:
             attrs = dict(f.attrs)
@@ -728,17 +729,45 @@ def write_chunk(path, scene, chunk, records, meta=None):
                 digests[var.name] = _var_digest(var.name, stored)
             f.attrs["content_variables"] = " ".join(digests)
             f.attrs["content_sha256"] = content_digest(digests, dict(f.attrs))
-        _write_durably(tmp, buffer.getbuffer(), path)
+        body = buffer.getvalue()
+        _write_durably(tmp, body + _trailer(body), path)
     finally:
         if tmp.exists():
             tmp.unlink()
     return path
 
 
+# A chunk file ends with this tag and the SHA-256 of every byte before it (HDF5 ignores bytes past
+# its end of file): a damaged file is refused on its raw bytes before HDF5 parses it, since HDF5
+# can loop forever on a corrupt heap (a zeroed stretch of a chunk hung the attribute reads).
+FILE_HASH_TAG = b"\nstickslip-file-sha256:"
+_TRAILER_LEN = len(FILE_HASH_TAG) + 64 + 1
+
+
+def _trailer(body):
+    return FILE_HASH_TAG + hashlib.sha256(body).hexdigest().encode() + b"\n"
+
+
+def check_file_hash(path):
+    """Raise ``InputError`` naming ``path`` if its bytes do not match the SHA-256 in its trailer
+    (``write_chunk``); a file without a trailer (truncated, or written before trailers) is left
+    to HDF5 and the content checksum."""
+    path = Path(path)
+    with open(path, "rb") as fh:
+        data = fh.read()
+    tail = data[-_TRAILER_LEN:]
+    if len(data) < _TRAILER_LEN or not tail.startswith(FILE_HASH_TAG):
+        return
+    want = tail[len(FILE_HASH_TAG):-1].decode("ascii", "replace")
+    if hashlib.sha256(data[:-_TRAILER_LEN]).hexdigest() != want:
+        raise _chunk_error(path, "is corrupt: its bytes do not match the file checksum written with it")
+
+
 def read_chunk_attrs(path):
     import h5netcdf
     if not Path(path).is_file():
         raise InputError("CHUNK", f"no such file: {str(path)!r}", "chunk files of stickslip sweep")
+    check_file_hash(path)
     try:
         with h5netcdf.File(path, "r") as f:
             return dict(f.attrs)

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from .integrators import layout as L
+from .integrators.control import TANGENT_TOL_MAX
 from .integrators.exact import infer_mode
 from .orbit import Stepper, resolve_method
 from .sections import Section
@@ -27,10 +28,10 @@ NEWTON_ITERATIONS = 8
 # A return map is integrated this much tighter than the point: the residual's floor is the
 # global error of one period, and Newton's last step should see it, not the point's tolerance.
 TIGHTEN = 10.0
-# Multipliers below this modulus (relative to max(1, the largest)) are not resolved: the
-# fundamental matrix's entries carry the tangent vectors' integration error (their tolerance,
-# 1e-8..1e-7 relative), and the strong contractions of a stick phase (1e-10..1e-200) lie below it.
-RESOLVED = 1e-6
+# Multipliers below RESOLVED x the tangent vectors' tolerance x |DP| are not resolved: the
+# fundamental matrix's entries carry the tangent vectors' integration error, which perturbs the
+# eigenvalues by about that much, and the strong contractions of a stick phase lie below it.
+RESOLVED = 1e3
 
 
 @dataclass
@@ -50,6 +51,7 @@ class Cycle:
     residuals: list = field(default_factory=list)
     message: str = ""
     divergence: float = float("nan")     # the time average of tr J over one period (Liouville)
+    resolution: float = 0.0              # moduli below this are not resolved by the monodromy
 
     @property
     def stable(self):
@@ -62,12 +64,11 @@ class Cycle:
     def exponents(self, m):
         """The cycle's m largest Lyapunov exponents, descending: 0 (along the flow) and
         log|mu| / T (-inf for a multiplier that is exactly 0, as after a stick in the exact
-        model; nan where the modulus is below the fundamental matrix's resolution)."""
+        model; nan where the modulus is below ``resolution``)."""
         mods = np.abs(self.multipliers)
-        scale = max(1.0, float(np.max(mods))) if mods.size else 1.0
         with np.errstate(divide="ignore"):
             lam = np.where(mods == 0.0, -np.inf,
-                           np.where(mods >= RESOLVED * scale, np.log(np.maximum(mods, 1e-300)) / self.time, np.nan))
+                           np.where(mods >= self.resolution, np.log(np.maximum(mods, 1e-300)) / self.time, np.nan))
         out = np.concatenate([[0.0], lam])
         order = np.argsort(-np.nan_to_num(out, nan=-np.inf), kind="stable")
         return out[order][:m]
@@ -156,8 +157,9 @@ def newton_cycle(sysm, params, u0, p, settings, section, t_guess, tol=None):
         if r <= tol:
             mu = np.linalg.eigvals(A)
             mu = mu[np.argsort(-np.abs(mu), kind="stable")]
+            tol_t = min(s_tight.rtol * s_tight.tangent_tol_factor, TANGENT_TOL_MAX)
             return Cycle(u, p, T, mu, True, res, f"converged in {len(res) - 1} Newton steps (residual {r:.1e})",
-                         tau / T_new)
+                         tau / T_new, RESOLVED * tol_t * max(1.0, float(np.linalg.norm(A, 2))))
         if len(res) >= 3 and r > 0.5 * res[-2]:
             return Cycle(u, p, T, empty, False, res, "Newton does not converge: no cycle near the returns")
         try:

@@ -116,9 +116,9 @@ def _floquet_exponents(ex, cycle, n):
     """The exponents of a confirmed cycle: log|mu| / T from its Floquet multipliers where the
     monodromy resolves them (exact; standard error 0), the zero one, and -inf for a multiplier
     that is exactly 0 (a stick in the exact model). The others (the strong contractions of a
-    stick) keep their averages, shifted by one common constant so that a full spectrum sums to
-    the cycle's mean divergence (Liouville: prod mu = exp int tr J), which becomes
-    ``divergence_mean``. The Kaplan-Yorke dimension follows."""
+    stick) keep their averages, adjusted by least squares (in proportion to their variances) so
+    that a full spectrum sums to the cycle's mean divergence (Liouville: prod mu = exp int tr J),
+    which becomes ``divergence_mean``. The Kaplan-Yorke dimension follows."""
     m = ex.values.size
     fl = cycle.exponents(n)
     fin = np.sort(fl[np.isfinite(fl)])[::-1]
@@ -128,7 +128,10 @@ def _floquet_exponents(ex, cycle, n):
     div = cycle.divergence
     full = m == n and n_zero == 0
     if full and unres.size and math.isfinite(div) and np.all(np.isfinite(unres)):
-        unres += (div - float(fin.sum()) - float(unres.sum())) / unres.size
+        # least squares: the constraint's residual shared in proportion to the variances
+        var = np.asarray(ex.stderr[lo:hi], float) ** 2
+        w = var / var.sum() if np.all(np.isfinite(var)) and var.sum() > 0 else np.full(unres.size, 1.0 / unres.size)
+        unres += (div - float(fin.sum()) - float(unres.sum())) * w
     values = np.concatenate([fin[:m], unres, np.full(m - hi, -np.inf)])
     stderr = np.concatenate([np.zeros(lo), ex.stderr[lo:hi], np.zeros(m - hi)])
     div_mean = div if (full and math.isfinite(div)) else ex.divergence_mean

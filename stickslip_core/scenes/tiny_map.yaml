@@ -1,6 +1,6 @@
 # A tiny two-parameter map of the stick-slip oscillator for tests and the docs: the Fig. 9
 # point of the paper (the stickslip defaults) at eps = 1e2, over xi2 x gamma, short times.
-# Quasi-periodic and chaotic points; well under a second on one core.
+# Periodic, chaotic, an equilibrium and a few undetermined points; about a second on one core.
 name: tiny_map
 title: "Tiny xi2 x gamma map of the stick-slip oscillator (eps = 1e2, short times)"
 system: stickslip
@@ -17,5 +17,6 @@ settings:
   atol: 1.0e-9
   transient: 50
   time: 150
+  max_time: 2400          # the regime rule averages on, doubling, until each label is decided
   n_history: 20
   max_poincare: 64
