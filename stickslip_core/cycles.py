@@ -155,6 +155,10 @@ def newton_cycle(sysm, params, u0, p, settings, section, t_guess, tol=None):
         T = T_new
         A = DP[np.ix_(free, free)]
         if r <= tol:
+            if np.max(np.abs(field_at(sysm, sysm.param_vector(params), u))) * T < 1e-4 * scale:
+                # a focus on the section: the returns spiral into a point where the field vanishes,
+                # a fixed point of the return map that no orbit of positive length goes through
+                return Cycle(u, p, T, empty, False, res, "the fixed point is an equilibrium, not a cycle")
             mu = np.linalg.eigvals(A)
             mu = mu[np.argsort(-np.abs(mu), kind="stable")]
             tol_t = min(s_tight.rtol * s_tight.tangent_tol_factor, TANGENT_TOL_MAX)

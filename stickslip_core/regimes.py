@@ -5,12 +5,12 @@ when the averaging time runs out first.
 The codes are the atlas's CF flag values. At each checkpoint of the averaging (``decide``):
 
 1. ``failed`` / ``escaped`` from the integration's status; ``equilibrium`` where the field
-   vanishes at the final state.
+   vanishes at the final state, or where lambda1's upper confidence bound is below minus the
+   resolution floor.
 2. ``periodic`` only for a cycle confirmed by Newton on the return map (``cycles``): stable and
    approached by the orbit, or a saddle that the orbit stays on (the symmetric-subspace cycles
    of the paper's Figs. 3, 6, 10: ``transversally_unstable``, not chaos, whatever lambda1 says).
-3. ``equilibrium`` where lambda1's upper confidence bound is below minus the resolution floor;
-   ``chaotic`` once its lower bound is above the floor over the whole window and over its recent
+3. ``chaotic`` once lambda1's lower confidence bound is above the floor over the whole window and over its recent
    half (a chaotic transient that ends in a cycle fails the second; ``hyperchaotic``: lambda2's
    bound too). The
    bounds are mean -+ t s, s the batch-means standard error (Flyvbjerg & Petersen 1989) and t
@@ -126,6 +126,11 @@ def decide(run, exponents=None, at_rest=False, confirm_cycles=True):
     tq = quantile(st)
     floor = st.lambda_floor
     finite = m == 0 or (np.all(np.isfinite(lam[:1])) and np.isfinite(se[0]))
+    if m and finite and lam[0] + tq * se[0] < -floor:
+        # An attractor of a flow other than a fixed point has a zero exponent (below the floor
+        # only: on a cycle the average of lambda1 is a tiny negative bias with a tinier error).
+        return Regime("equilibrium", 0, False, f"lambda1 = {lam[0]:.3g} +- {tq * se[0]:.2g} < -{floor:g}: "
+                                               "converging to a fixed point")
     if confirm_cycles and len(run.poincare) >= 3:
         cyc = cycle_of_orbit(run.system, run.params, run.poincare, st, section_of(run.system, st))
         if cyc is not None:
@@ -138,11 +143,6 @@ def decide(run, exponents=None, at_rest=False, confirm_cycles=True):
             return Regime("periodic", cyc.period, unstable, note, cycle=cyc)
     if m and not finite:
         return Regime("failed", 0, False, f"exponents not finite: lambda1={lam[0]}")
-    if m and lam[0] + tq * se[0] < -floor:
-        # An attractor of a flow other than a fixed point has a zero exponent. Below the floor
-        # only: on a cycle the average of lambda1 is a tiny negative bias with a tinier error.
-        return Regime("equilibrium", 0, False, f"lambda1 = {lam[0]:.3g} +- {tq * se[0]:.2g} < -{floor:g}: "
-                                               "converging to a fixed point")
     if m:
         lo1 = lam[0] - tq * se[0]
         lam_r, se_r = recent_rate(run)

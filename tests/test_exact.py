@@ -345,7 +345,7 @@ SMOOTH_METHOD = "ros34pw2" if "ros34pw2" in METHODS else "dp5"
 def _smoothed(params, x0, eps, T, m=1):
     s = Settings(method=SMOOTH_METHOD, rtol=1e-10, atol=1e-12, transient=0.0, time=T, exponents=m, n_history=2,
                  n_batches=2, max_steps=MAX_STEPS)
-    pr = compute_point("stickslip", dict(params, eps=eps), x0, s)
+    pr = compute_point("stickslip", dict(params, eps=eps), x0, s, confirm_cycles=False)   # finite-time averages
     assert pr.status == "ok", pr.message
     return pr
 
@@ -362,7 +362,7 @@ def test_smoothed_law_converges_to_the_exact_model(params, x0, T, k):
     """Stated tolerance at eps = 1e6: section times within 0.3, section points within 3e-3,
     finite-time lambda1 within 3e-3; from eps = 1e5 to 1e6 every gap shrinks by >= 2.5
     (eps^(-1/2) predicts 3.2)."""
-    ex = compute_point("stickslip_exact", params, x0, _settings(T, m=1))
+    ex = compute_point("stickslip_exact", params, x0, _settings(T, m=1), confirm_cycles=False)
     gaps = []
     for eps in (1e5, 1e6):
         sm = _smoothed(params, x0, eps, T)

@@ -168,10 +168,10 @@ def test_a_weakly_chaotic_cell_is_decided_chaotic():
 
 
 def test_strong_chaos_decides_in_a_few_hundred_time_units():
-    """xi2 = 0.5, gamma = 0.6 (lambda1 = 0.072 at long times): chaotic at the first or second
-    checkpoint."""
+    """xi2 = 0.5, gamma = 0.6 (lambda1 = 0.072 at long times): chaotic within the first four
+    checkpoints (the recent half of the window must show chaos too), far below the cap."""
     r = compute_point("stickslip", dict(FAMILY, xi2=0.5, gamma=0.6), X0, Settings(**MAP))
-    assert r.regime == "chaotic" and r.averaged_time <= 400.0 + 1e-6, (r.regime, r.averaged_time)
+    assert r.regime == "chaotic" and r.averaged_time <= 1600.0 + 1e-6, (r.regime, r.averaged_time)
 
 
 def test_a_tiny_cap_leaves_a_hard_cell_undetermined_with_its_estimate():

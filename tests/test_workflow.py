@@ -245,8 +245,10 @@ def test_figures_decide_what_each_scene_computes(dry_run):
     assert docs["bif"]["needs"] == ["poincare"] and docs["bif"]["settings"]["stop_when_periodic"] is True
     assert docs["lam"]["needs"] == ["lambda_max"]
     assert docs["lam"]["settings"]["stop_when_periodic"] is False
-    # The scene file's own target (chaos_xi2_gamma.yaml: 0.005) before the config's default.
-    assert docs["lam"]["settings"]["target_stderr"] == 0.005
+    # The scene file's own settings (chaos_xi2_gamma.yaml: averaging up to max_time 12800) kept;
+    # it sets no target_stderr, so the config's default applies.
+    assert docs["lam"]["settings"]["max_time"] == 12800
+    assert docs["lam"]["settings"]["target_stderr"] == cfg["target_stderr"]
     assert docs["lam1d"]["settings"]["target_stderr"] == cfg["target_stderr"]
     assert docs["reg"]["needs"] == ["regime", {"spectrum": 2}]
     assert docs["per"]["needs"] == [] and docs["per"]["settings"]["stop_when_periodic"] is True

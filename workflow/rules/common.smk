@@ -80,7 +80,6 @@ LOGS = config["logs"].rstrip("/")
 RANKS = int(config["mpi"]["ranks"])
 LAUNCHER = config["mpi"]["launcher"]
 FORMATS = list(config["formats"])
-FORMATS_ARG = ",".join(FORMATS)
 
 
 def find_file(path):

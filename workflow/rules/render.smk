@@ -38,9 +38,10 @@ rule compare:
     params:
         eps=lambda wildcards: "--eps" if COMPARISONS[wildcards.comparison].get("eps") else "",
         outdir=lambda wildcards: f"{RESULTS}/{wildcards.comparison}",
+        formats=",".join(FORMATS),
     shell:
         "stickslip compare {input.a} {input.b} --out {params.outdir} --name {wildcards.stem} {params.eps} "
-        "--formats {FORMATS_ARG} --json > {output.summary} 2> {log}"
+        "--formats {params.formats} --json > {output.summary} 2> {log}"
 
 
 rule point:
