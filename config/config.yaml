@@ -11,7 +11,7 @@ logs: logs
 mpi:
   launcher: mpiexec
   ranks: 2
-chunk_size: 128
+chunk_size: 512                 # few, large chunks: each sweep job costs seconds to start
 target_stderr: 0               # no fixed-error stop: each point averages until its regime is decided
 formats: [png, pdf]
 scenes:
@@ -37,7 +37,7 @@ scenes:
     grid: {xi2: 21, gamma: 21}
     # each point averages from 200 up to 12800 time units, until its regime is decided (docs/regimes.md)
     settings: {transient: 300, time: 200, max_time: 12800, n_batches: 20}
-    chunk_size: 21                              # one row of the map per chunk
+    chunk_size: 147                             # seven rows of the map per chunk
   fig27:
     scene: config/scenes/fig27.yaml
     figures: [bifurcation, period_map]
@@ -74,7 +74,7 @@ scenes:
     grid: {xi2: 21, gamma: 21}
     # the same decision rule and budget as the smoothed map (docs/regimes_dry.md)
     settings: {transient: 300, time: 200, max_time: 12800, n_batches: 20}
-    chunk_size: 21
+    chunk_size: 147
 # Cell by cell: where dry friction and the smoothed law differ (regime, period, lambda1 beyond
 # its errors): results/NAME/disagreement.png, .nc and .json (the counts).
 comparisons:

@@ -943,7 +943,7 @@ def make_disagreement_map(agr):
     fig = _figure(7.5, 5.6 if len(swept) == 2 else 2.6)
     ax = fig.add_subplot()
     if len(swept) == 2:
-        x, y = swept[1], swept[0]
+        x, y = swept                     # as the atlas maps: the first swept parameter across
         data = agr.agreement.transpose(y, x).values.astype(float)
         ax.pcolormesh(_edges(agr[x].values), _edges(agr[y].values), data, cmap=cmap, norm=norm, gid="agreement",
                       rasterized=True)
@@ -980,7 +980,7 @@ def make_eps_convergence_map(conv):
     ax = fig.add_subplot()
     lo, hi = float(np.log10(eps.min())), float(np.log10(eps.max()))
     if len(dims) == 2:
-        x, y = dims[1], dims[0]
+        x, y = dims
         data = np.log10(np.asarray(conv.eps_converged.transpose(y, x).values, float))
         mesh = ax.pcolormesh(_edges(conv[x].values), _edges(conv[y].values), np.ma.masked_invalid(data), cmap=cmap,
                              vmin=lo, vmax=hi, gid="eps_converged")

@@ -1,6 +1,7 @@
 # Make targets of the workflow; the Makefile includes this file (it defines STAMP and BIN).
 #   make workflow-run                    the default config (config/config.yaml): Figs. 28, 12(a),
-#                                        12(b) and a 2-D chaos map, 6-9 minutes on 2 free cores
+#                                        12(b), 27 and a 2-D chaos map, each also in dry friction,
+#                                        and their disagreement maps (config/README.md: the cost)
 #   make workflow-run CONFIG=config/test.yaml CORES=4
 # A run that was stopped resumes where it stopped: finished chunks are kept.
 CORES ?= 2
