@@ -520,8 +520,10 @@ def _atlas_title(ds, what, swept):
         scene = ""      # the scene's YAML text, not its name
     head = f"{scene}: {what}" if isinstance(scene, str) and scene else what
     if ds.attrs.get("system") in ("stickslip", "stickslip_exact"):
-        head += f" ({model_name(ds)})"
-    fixed = _param_text(_fixed_params(ds, exclude=swept), width=100)
+        head += f"; {model_name(ds)}"
+    # eps is not a parameter of dry friction (the exact model accepts and ignores it)
+    exclude = tuple(swept) + (("eps",) if ds.attrs.get("system") == "stickslip_exact" else ())
+    fixed = _param_text(_fixed_params(ds, exclude=exclude), width=100)
     return head + ("\n" + fixed if fixed else "")
 
 
