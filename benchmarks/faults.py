@@ -70,7 +70,7 @@ SLOW_SCENE = {
     "name": "slow_map", "system": "stickslip", "params": {"eps": 100.0}, "x0": [0.4, -0.56, -0.12, 0.12],
     "sweep": [{"param": "xi2", "linspace": [0.8, 1.6, 4]}, {"param": "gamma", "logspace": [0.03, 3.0, 2]}],
     "needs": ["regime", "lambda_max", "poincare", "stick_fraction"],
-    "settings": {"method": "dp5", "rtol": 1e-7, "atol": 1e-9, "transient": 50, "time": 20000, "n_history": 20,
+    "settings": {"method": "dp5", "rtol": 1e-7, "atol": 1e-9, "transient": 50, "time": 100000, "n_history": 20,
                  "max_poincare": 64},
 }
 
