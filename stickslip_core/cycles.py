@@ -88,11 +88,12 @@ def field_at(sysm, p, x):
 
 def return_map(sysm, params, u, settings, section, p, t_max):
     """P^p(u) and its Jacobian: ``(x_p, DP, T, tau, status)`` with x_p the p-th crossing, DP
-    (n, n) the projected monodromy, T the return time, tau the integral of tr J over it. Two integrations: the state alone locates the
-    p-th crossing time T, then the state with the fundamental matrix (identity at u) runs to
-    exactly T and is moved onto the section along the field (a first-order correction of the
-    difference between the two runs' steps, of the size of their global error). status is
-    "ok", or why no p-th crossing was found before t_max."""
+    (n, n) the projected monodromy, T the return time, tau the integral of tr J over it.
+
+    Two integrations: the state alone locates the p-th crossing time T, then the state with the
+    fundamental matrix (identity at u) runs to exactly T and is moved onto the section along the
+    field (a first-order correction of the difference between the two runs' steps, of the size of
+    their global error). status is "ok", or why no p-th crossing was found before t_max."""
     n = sysm.dim
     method = resolve_method(sysm, params, replace(settings, exponents=0))
     st = Stepper(sysm, params, u, settings, method, 0, section)

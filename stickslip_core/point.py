@@ -162,7 +162,7 @@ def compute_point(system, params=None, x0=None, settings=None, confirm_cycles=Tr
     def regime_of(run):
         ex = exponents_from_run(run) if m > 0 else None
         last["reg"] = decide(run, ex, at_rest(run), confirm_cycles)
-        last["t"] = run.t_end
+        last["t"], last["ex"] = run.t_end, ex
         return ex, last["reg"]
 
     def stop(run):
@@ -171,7 +171,7 @@ def compute_point(system, params=None, x0=None, settings=None, confirm_cycles=Tr
     run = run_orbit(system, params, x0, settings, stop=stop if settings.max_time > settings.time else None,
                     periodic=lambda pts: repeating_period(pts, settings))
     if last.get("t") == run.t_end and run.status == "ok":
-        ex, reg = (exponents_from_run(run) if m > 0 else None), last["reg"]
+        ex, reg = last["ex"], last["reg"]      # decided at the last checkpoint: nothing to redo
     else:
         ex, reg = regime_of(run)
     if ex is not None and run.status != "ok":
@@ -195,7 +195,8 @@ def compute_point(system, params=None, x0=None, settings=None, confirm_cycles=Tr
         exponents=ex.values if ex else np.zeros(0), exponents_stderr=ex.stderr if ex else np.zeros(0),
         kaplan_yorke=ex.kaplan_yorke if ex else float("nan"),
         divergence_mean=ex.divergence_mean if ex else float("nan"),
-        stick_fraction=stick, poincare=run.poincare[:settings.max_poincare], n_crossings=run.n_crossings, x_final=run.x_final,
+        stick_fraction=stick, poincare=run.poincare[:settings.max_poincare], n_crossings=run.n_crossings,
+        x_final=run.x_final,
         t_end=run.t_end, averaged_time=T, stats=run.stats, wall_s=run.wall_s, stopped_early=run.stopped_early,
         history_t=ex.history_t if ex else None, history=ex.history if ex else None,
         state_names=tuple(run.system.state_names[:n]),

@@ -51,7 +51,8 @@ class Settings:
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise InputError(f"settings.{name}", f"must be a finite number > 0, got {v!r}", "> 0")
         if not (isinstance(self.confidence, (int, float)) and 0.5 <= self.confidence < 1):
-            raise InputError("settings.confidence", f"must be in [0.5, 1), got {self.confidence!r}", "0.5 <= confidence < 1")
+            raise InputError("settings.confidence", f"must be in [0.5, 1), got {self.confidence!r}",
+                             "0.5 <= confidence < 1")
         if self.rtol >= 1:
             raise InputError("settings.rtol", f"must be < 1, got {self.rtol}", "0 < rtol < 1")
         for name in ("transient", "target_stderr", "max_wall", "max_time", "lambda_floor"):
