@@ -11,15 +11,22 @@ and point, identical or the variables that differ; only provenance and timings a
 (checked out in a temporary git worktree) against the working tree, side by side on one machine,
 and prints the wall time of each capture.
 
+``speed --before REF`` times the same kernels side by side: a set of points by every family
+(``SPEED_CASES``) computed in alternating processes of the two trees (each warmed up first, so
+compilation is not timed), the CPU time of each in-process, medians over ``--repeats``.
+
 Run from the repository root:
 ``nice .venv/bin/python benchmarks/bitwise.py run --before main~3 [--cores 2] [--quick]``
-(``--quick``: the points only, no workflow run); writes ``benchmarks/out/bitwise.csv``.
+(``--quick``: the points only, no workflow run); writes ``benchmarks/out/bitwise.csv``;
+``nice .venv/bin/python benchmarks/bitwise.py speed --before main~3 [--repeats 5]`` writes
+``benchmarks/out/bitwise_speed.csv``.
 """
 import argparse
 import csv
 import json
 import os
 import shutil
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -42,6 +49,68 @@ SKIP_POINT = {"wall_s", "message"}
 # Fig. 9's point (the stickslip defaults) by each method family; short, so all stay cheap.
 FAMILY_METHODS = ("dp5", "dop853", "rk4", "paper", "ros34pw2", "rodas5p", "auto")
 FAMILY_SETTINGS = dict(transient=50.0, time=200.0, exponents=2, h=1e-3)
+
+
+# name: (system, params as a paper case or {}, method, settings); CPU seconds of a few each
+_FIG7 = dict(gamma=3.0, beta=0.5, v0=0.2, alpha0=0.1, alpha1=0.0, alpha2=0.0, beta1=0.1, beta2=0.1, xi1=0.1, xi2=0.1)
+SPEED_CASES = {
+    "fig09 dp5 m=4": ("stickslip", None, "dp5", dict(transient=100.0, time=2000.0, exponents=4)),
+    "fig09 dop853 m=4": ("stickslip", None, "dop853", dict(transient=100.0, time=2000.0, exponents=4)),
+    "fig09 rodas5p m=2": ("stickslip", None, "rodas5p", dict(transient=50.0, time=400.0, exponents=2)),
+    "fig09 ros34pw2 m=2": ("stickslip", None, "ros34pw2", dict(transient=50.0, time=400.0, exponents=2)),
+    "fig07 switch m=1": ("stickslip", _FIG7, "auto", dict(transient=10.0, time=40.0, exponents=1)),
+    "fig07 exact m=4": ("stickslip_exact", _FIG7, "exact", dict(transient=100.0, time=1000.0, exponents=4)),
+    "fig09 exact m=4": ("stickslip_exact", None, "exact", dict(transient=100.0, time=1000.0, exponents=4)),
+}
+
+
+def time_points(out):
+    """CPU seconds of each ``SPEED_CASES`` point in this process, after one warm-up call each."""
+    fig9 = _paper_module().case("fig05")
+    x7 = (0.0, 0.0, 0.12, 0.0)
+    res = {}
+    for name, (system, params, method, kw) in SPEED_CASES.items():
+        s = Settings(method=method, section="y2dot=0:-", n_history=20, n_batches=10, **kw)
+        args = (system, params or fig9.params, x7 if params else fig9.x0)
+        compute_point(*args, replace(s, transient=1.0, time=2.0))
+        c0 = time.process_time()
+        r = compute_point(*args, s)
+        res[name] = {"cpu_s": time.process_time() - c0, "n_steps": int(r.n_steps)}
+    Path(out).write_text(json.dumps(res))
+
+
+def speed(args):
+    work = Path(tempfile.mkdtemp(prefix="stickslip-speed-"))
+    tree = work / "before"
+    subprocess.run(["git", "worktree", "add", "--detach", str(tree), args.before], cwd=ROOT, check=True,
+                   capture_output=True)
+    try:
+        runs = {"before": [], "after": []}
+        for r in range(args.repeats):
+            for label, src in (("before", tree), ("after", ROOT)):
+                out = work / f"{label}{r}.json"
+                env = dict(os.environ, PYTHONPATH=str(src), STICKSLIP_TREE=str(src))
+                subprocess.run([sys.executable, str(Path(__file__).resolve()), "time-points", str(out)], cwd=src,
+                               env=env, check=True)
+                runs[label].append(json.loads(out.read_text()))
+        rows = []
+        for name in SPEED_CASES:
+            b = statistics.median(x[name]["cpu_s"] for x in runs["before"])
+            a = statistics.median(x[name]["cpu_s"] for x in runs["after"])
+            steps = (runs["before"][0][name]["n_steps"], runs["after"][0][name]["n_steps"])
+            rows.append((name, steps[0], steps[1], f"{b:.3f}", f"{a:.3f}", f"{a / b:.3f}"))
+        OUT.mkdir(parents=True, exist_ok=True)
+        head = ("case", "steps_before", "steps_after", "cpu_before_s", "cpu_after_s", "after/before")
+        with open(OUT / "bitwise_speed.csv", "w", newline="") as f:
+            csv.writer(f).writerows([head, *rows])
+        print(f"median CPU seconds over {args.repeats} alternating runs of each tree, {args.before} vs working tree")
+        print(" | ".join(head))
+        for row in rows:
+            print(" | ".join(str(x) for x in row))
+        return 0
+    finally:
+        subprocess.run(["git", "worktree", "remove", "--force", str(tree)], cwd=ROOT, capture_output=True)
+        shutil.rmtree(work, ignore_errors=True)
 
 
 def _exact(a):
@@ -210,12 +279,22 @@ def main(argv=None):
         p.add_argument("--cores", type=int, default=2)
         p.add_argument("--config", default="config/config.yaml")
         p.add_argument("--quick", action="store_true", help="the points only")
+    sp = sub.add_parser("speed", help="time the kernels at REF and in the working tree, side by side")
+    sp.add_argument("--before", required=True)
+    sp.add_argument("--repeats", type=int, default=5)
+    tp = sub.add_parser("time-points", help=argparse.SUPPRESS)
+    tp.add_argument("out")
     k = sub.add_parser("compare", help="compare two captures")
     k.add_argument("before")
     k.add_argument("after")
     args = ap.parse_args(argv)
     if args.cmd == "capture":
         capture(args)
+        return 0
+    if args.cmd == "speed":
+        return speed(args)
+    if args.cmd == "time-points":
+        time_points(args.out)
         return 0
     if args.cmd == "compare":
         rows, ok = compare(args.before, args.after)
