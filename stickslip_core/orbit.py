@@ -2,6 +2,7 @@
 equal blocks of the averaging time. Everything the analyses need (section points, block sums of
 the tangent-vector logs, the divergence integral, stick times, counters) is gathered on the
 same trajectory; ``lyapunov``, ``regimes`` and ``point`` only read an ``OrbitRun``.
+``poincare_crossings`` is the one-call section of a run.
 
 Segments make three things cheap: the running history and the batch-means error of the
 exponents, stopping once lambda1's standard error reaches a target or once the orbit is
@@ -10,15 +11,14 @@ found periodic, and a wall-clock limit per point.
 import functools
 import math
 import time as _time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from .errors import InputError
-from .integrators import METHODS, layout as L, tableau_arrays
-from .integrators.driver import advance, advance_switching
-from .integrators.exact import advance_exact
-from .lyapunov import batch_stderr
+from .integrators import METHODS, SCHEMES, layout as L, records
+from .integrators.driver import advance
+from .batches import batch_stderr
 from .sections import Section
 from .settings import Settings
 from .systems import get_system
@@ -69,14 +69,12 @@ def resolve_method(system, params, settings):
                          ", ".join(m for m in METHODS) + ", auto")
     if name == "auto":
         # The per-step switch between DP5 and Rodas5P (``driver._stiffness_switch``) on the
-        # friction models, for up to dim - n_contacts exponents; DP5 otherwise. Measured side by
-        # side (benchmarks/scene_points.py --methods auto,switch, docs/stiff.md): over the default
-        # scenes' points the switch cost 0.43-0.88 s per point (median; max 1.37 s) against the
-        # better of DP5 and Rodas5P alone 0.53-1.43 s (max 1.97 s); where nothing is stiff it is
-        # DP5 to the last bit (tests/test_rosenbrock.py). With more exponents the lower tangent
-        # vectors lie in the stiff directions (one per contact): re-normalised every step they
-        # restart the fast transient exp(-rate t) at unit size, which any method must resolve
-        # to get log r_kk, and Rodas5P then takes DP5-like steps at ~3x the cost (``starts_stiff``).
+        # friction models, for up to dim - n_contacts exponents; DP5 otherwise. The switch is the
+        # cheaper of the three on the default scenes' points (benchmarks/scene_points.py,
+        # docs/stiff.md), and DP5 to the last bit where nothing is stiff. With more exponents the
+        # lower tangent vectors lie in the stiff directions (one per contact): re-normalised every
+        # step they restart the fast transient exp(-rate t) at unit size, which any method must
+        # resolve to get log r_kk, so Rodas5P would take DP5-like steps at a higher cost.
         if system.n_contacts and settings.exponents <= system.dim - system.n_contacts:
             return "switch"
         return "dp5"
@@ -90,11 +88,8 @@ def resolve_method(system, params, settings):
 def starts_stiff(system, params, settings):
     """Whether a switching run starts with the Rosenbrock method: where a mass sticks at a high
     contraction rate and the law's velocity weakening gamma makes the masses stick much of the
-    time (the rule ``auto`` used before the switch, benchmarks/stiff.py: Rodas5P beat DP5 at every
-    tolerance on Figs. 3, 7, 17, 18 and the Fig. 12 line, gamma 2..3, rates 5e3..4.5e4; on the
-    Fig. 28 line it tied at gamma 0.25 and lost at 0.15), or above a rate of 5e4, where DP5's
-    steps shrink like 1/eps whatever gamma (Fig. 28 at gamma 0.15, eps 1e5: 9.3e6 DP5 steps for
-    20 time units against 6.4e3 Rodas5P steps). Only the first steps depend on it."""
+    time, or above a rate of 5e4, where DP5's steps shrink like 1/eps whatever gamma (the
+    thresholds come from benchmarks/stiff.py, docs/stiff.md). Only the first steps depend on it."""
     rate = stiffness_ratio(system, params)
     return ((rate > 5e4 or (rate > 2000.0 and params.get("gamma", 0.0) >= 0.2))
             and settings.exponents <= system.dim - system.n_contacts)
@@ -125,12 +120,13 @@ def _frame(n):
 
 
 class Stepper:
-    """The plain arrays one trajectory's kernel calls share, and ``step_to(t0, t1, accumulate)``.
+    """The records one trajectory's kernel calls share (``integrators.records``: ``problem``,
+    ``track``), and ``step_to(t0, t1, accumulate)``.
 
     z: extended state (x, m tangent vectors from ``initial_frame``, divergence integral);
     acc, poinc, stats, cstate: accumulators, section buffer, counters, controller state
-    (``integrators.layout``). ``section`` None disables sections; ``h_max`` overrides the
-    settings' largest step.
+    (``integrators.layout``). ``method``: a name of ``METHODS``, ``switch`` or ``exact``;
+    ``section`` None disables sections; ``h_max`` overrides the settings' largest step.
     """
 
     def __init__(self, sysm, params, x, settings, method, m, section=None, h_max=None):
@@ -162,30 +158,24 @@ class Stepper:
         self.cstate = np.zeros(L.N_CSTATE)
         self.acc = np.zeros(L.ACC_LOG0 + max(m, 1))
         if method == "exact":
-            self._kernel = advance_exact
-            self._args = ()
+            icfg[L.FAMILY] = L.FAMILY_EXACT
+            icfg[L.CONTROLLER] = L.CTRL_PI
+            explicit = stiff = "dp5"
         elif method == "switch":
-            explicit, stiff = METHODS["dp5"], METHODS["rodas5p"]
+            explicit, stiff = "dp5", "rodas5p"
             icfg[L.FAMILY] = L.FAMILY_ROSENBROCK if starts_stiff(sysm, params, settings) else L.FAMILY_ERK
             icfg[L.CONTROLLER] = L.CTRL_PI
             icfg[L.SWITCHING] = 1
-            self._kernel = advance_switching
-            self._args = (sysm.sid,)
-            self._tableau = (*tableau_arrays(explicit), explicit.q, *tableau_arrays(stiff), stiff.q)
         else:
-            meth = METHODS[method]
-            icfg[L.FAMILY] = meth.family
-            icfg[L.CONTROLLER] = meth.controller
-            self._kernel = advance
-            self._args = (sysm.sid,)
-            self._tableau = (*tableau_arrays(meth), meth.q)
+            explicit = stiff = method
+            icfg[L.FAMILY] = METHODS[method].family
+            icfg[L.CONTROLLER] = METHODS[method].controller
+        self.problem = records.problem(sysm.sid, self.p, cfg, icfg, SCHEMES[explicit], SCHEMES[stiff])
+        self.track = records.track(self.z, self.acc, self.poinc, self.stats, self.cstate)
 
     def step_to(self, t0, t1, accumulate):
         """Advance z from t0 to t1; returns (status code, t reached)."""
-        tail = (self.cfg, self.icfg, self.z, t0, t1, accumulate, self.acc, self.poinc, self.stats, self.cstate)
-        if self._args:
-            return self._kernel(*self._args, self.p, *self._tableau, *tail)
-        return self._kernel(self.p, *tail)
+        return advance(self.problem, self.track, float(t0), float(t1), bool(accumulate))
 
 
 def checkpoints(settings):
@@ -349,3 +339,13 @@ def _failure_message(code, t, settings):
     if code == L.STEP_UNDERFLOW:
         return f"step size underflow at t={t:.6g}"
     return f"non-finite state or tangent vectors at t={t:.6g}"
+
+
+def poincare_crossings(system, params=None, x0=None, settings=None, section=None):
+    """Crossings of a section after the transient: array (k, 1 + n) of rows (t, x), the run's
+    section points (located on each accepted step's dense output by the driver); ``section``
+    overrides ``settings.section``."""
+    settings = settings or Settings()
+    if section is not None:
+        settings = replace(settings, section=section)
+    return run_orbit(system, params, x0, settings).poincare

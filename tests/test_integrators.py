@@ -4,11 +4,12 @@ import math
 import numpy as np
 import pytest
 
-from stickslip_core.integrators import METHODS, layout as L, tableau_arrays
+from stickslip_core.errors import InputError
+from stickslip_core.integrators import METHODS, SCHEMES, layout as L, records
 from stickslip_core.integrators.control import FAC_MIN, SAFETY, predictive_factor
 from stickslip_core.integrators.driver import advance
 from stickslip_core.integrators.tableaus import DOP853, DP5, RK4
-from stickslip_core.orbit import run_orbit
+from stickslip_core.orbit import poincare_crossings, run_orbit
 from stickslip_core.settings import Settings
 from stickslip_core.systems import get_system
 
@@ -31,7 +32,6 @@ def _fixed_step_error(tab, h, T=10.0, with_dense=False):
     """Integrate x'' = -x, x(0)=1, v(0)=0 with a fixed step; error at T against cos/sin."""
     sysm = get_system("harmonic")
     p = sysm.param_vector(sysm.params())
-    A, b, c, e, P = (np.ascontiguousarray(a, dtype=np.float64) for a in (tab.A, tab.b, tab.c, tab.e, tab.P))
     cfg = np.zeros(L.N_CFG)
     cfg[[L.RTOL, L.ATOL, L.H_MAX, L.ESCAPE_NORM, L.H_FIXED]] = [1e-6, 1e-6, 10.0, 1e9, h]
     icfg = np.zeros(L.N_ICFG, dtype=np.int64)
@@ -43,8 +43,9 @@ def _fixed_step_error(tab, h, T=10.0, with_dense=False):
     z = np.array([1.0, 0.0, 0.0])
     poinc = np.zeros((16, 3))
     stats = np.zeros(L.N_STATS, dtype=np.int64)
-    status, t = advance(sysm.sid, p, A, b, c, e, P, 5.0, cfg, icfg, z, 0.0, T, True, np.zeros(L.ACC_LOG0 + 1),
-                        poinc, stats, np.zeros(L.N_CSTATE))
+    problem = records.problem(sysm.sid, p, cfg, icfg, records.scheme(tab, 5.0))
+    track = records.track(z, np.zeros(L.ACC_LOG0 + 1), poinc, stats, np.zeros(L.N_CSTATE))
+    status, t = advance(problem, track, 0.0, T, True)
     assert status == L.OK and t == T
     err = max(abs(z[0] - math.cos(T)), abs(z[1] + math.sin(T)))
     # section x = 0 downwards: t = pi/2 + 2 pi k, v = -1
@@ -80,6 +81,7 @@ def test_poincare_crossings_of_the_harmonic_oscillator_are_exact_to_1e8(method):
     s = Settings(method=method, rtol=1e-12, atol=1e-12, transient=0.0, time=40.0, section="v=0:-",
                  n_history=2, n_batches=2, h_max=1.0)
     run = run_orbit("harmonic", {"omega": omega}, (0.3, 0.8), s)
+    np.testing.assert_array_equal(poincare_crossings("harmonic", {"omega": omega}, (0.3, 0.8), s), run.poincare)
     amp = math.hypot(0.3, 0.8 / omega)
     phase = math.atan2(0.8 / omega, 0.3)     # x = amp cos(omega t - phase)
     k = np.arange(len(run.poincare))
@@ -131,10 +133,12 @@ def test_status_codes_instead_of_exceptions():
 def test_every_method_is_registered_with_a_summary():
     for name, m in METHODS.items():
         assert m.name == name and m.summary
-        A, b, c, e, P = tableau_arrays(m)
-        assert np.all(np.isfinite(A)) and np.all(np.isfinite(b))
+        sc = SCHEMES[name]
+        assert np.all(np.isfinite(sc.A)) and np.all(np.isfinite(sc.b)) and sc.q == m.q
         if m.family == L.FAMILY_ERK:
-            assert abs(b.sum() - 1.0) < 1e-12
+            assert abs(sc.b.sum() - 1.0) < 1e-12
+        else:   # the Butcher nodes of a Rosenbrock method: its stage matrix alpha's row sums
+            np.testing.assert_allclose(sc.c, m.tableau.alpha.sum(axis=1), atol=0)
 
 
 def test_predictive_factor_extrapolates_a_geometric_error_growth():
@@ -164,3 +168,13 @@ def test_decelerations_into_stick_do_not_fail_every_second_step(method):
                     Settings(method=method, transient=100.0, time=100.0, exponents=1, n_history=2, n_batches=2))
     assert run.status == "ok" and run.stick_time[1] / 100.0 > 0.9
     assert run.stats["n_rejected"] < 0.05 * run.stats["n_steps"], run.stats
+
+
+def test_an_unknown_system_id_is_refused_before_any_kernel_runs():
+    """A system id without a kernel branch would integrate a NaN field; the record refuses it."""
+    cfg, icfg = np.zeros(L.N_CFG), np.zeros(L.N_ICFG, dtype=np.int64)
+    with pytest.raises(InputError) as err:
+        records.problem(99, np.zeros(3), cfg, icfg, SCHEMES["dp5"])
+    assert err.value.field == "system" and "99" in str(err.value)
+    with pytest.raises(ValueError, match="slots"):
+        records.problem(get_system("lorenz").sid, np.zeros(3), cfg[:3], icfg, SCHEMES["dp5"])

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from stickslip_core.integrators import METHODS, layout as L, tableau_arrays
+from stickslip_core.integrators import METHODS, SCHEMES, layout as L, records
 from stickslip_core.integrators.control import error_norm, pi_factor
 from stickslip_core.integrators.driver import advance
 from stickslip_core.integrators.rosenbrock import apply_inverse, invert, ros_step
@@ -21,7 +21,7 @@ from stickslip_core.systems import get_system
 TAB = ROS34PW2
 S = TAB.stages
 ONE = np.ones(S)
-A_PACK, B_PACK, C_PACK, E_PACK, _ = tableau_arrays(METHODS["ros34pw2"])
+SC = SCHEMES["ros34pw2"]
 
 FIG3 = (dict(gamma=3, beta=1, v0=0.2, alpha0=0, alpha1=0, alpha2=0, beta1=0.1, beta2=0.1, xi1=0.1, xi2=0.1),
         (0.0, 0.2, 0.0, 0.2))
@@ -97,21 +97,21 @@ def k_form_step(f, T, y, h):
 
 
 def u_form_step(f, T, y, h):
-    """The transformed method with the packed driver arrays (what ros_step computes); returns
+    """The transformed method with the kernel's scheme (what ros_step computes); returns
     (y1, raw error estimate)."""
-    gam = C_PACK[S]
+    gam = SC.gamma
     M = np.eye(y.size) / (h * gam) - T
     u = []
     for i in range(S):
-        Yi = y + sum(A_PACK[i, j] * u[j] for j in range(i))
-        rhs = f(Yi) + sum((A_PACK[S + i, j] * u[j] / h for j in range(i)), np.zeros_like(y))
+        Yi = y + sum(SC.A[i, j] * u[j] for j in range(i))
+        rhs = f(Yi) + sum((SC.C[i, j] * u[j] / h for j in range(i)), np.zeros_like(y))
         u.append(np.linalg.solve(M, rhs))
-    return y + sum(B_PACK[i] * u[i] for i in range(S)), sum(E_PACK[i] * u[i] for i in range(S))
+    return y + sum(SC.b[i] * u[i] for i in range(S)), sum(SC.e[i] * u[i] for i in range(S))
 
 
-def test_packed_arrays_are_the_published_method():
+def test_scheme_arrays_are_the_published_method():
     """The transformation u_i = sum gamma_ij k_j (Hairer & Wanner 1996, Eq. 7.25) with the
-    packed arrays gives the published method bit for bit up to rounding, for any T."""
+    scheme's arrays gives the published method bit for bit up to rounding, for any T."""
     rng = np.random.default_rng(1)
     y = np.array([1.0, 2.0, 25.0])
     T = lorenz_j(y) + rng.normal(size=(3, 3)) * 3.0
@@ -148,7 +148,7 @@ def _kernel_arrays(n, m):
 
 
 def _kernel_step(sid, p, z, h, n, m, need_div, w):
-    ros_step(sid, p, z, h, A_PACK, B_PACK, C_PACK, E_PACK, n, m, need_div, w["K"], w["W"], w["z_new"],
+    ros_step(sid, p, z, h, SC, n, m, need_div, w["K"], w["W"], w["z_new"],
              w["z_tmp"], w["err"], w["J"], False, w["Minv"], w["Mw"], w["Hs"], w["counts"])
 
 
@@ -247,9 +247,8 @@ def _harmonic_fixed_step(h, T=10.0):
     z = np.array([1.0, 0.0, 0.0])
     poinc = np.zeros((16, 3))
     stats = np.zeros(L.N_STATS, dtype=np.int64)
-    _, _, _, _, P = tableau_arrays(METHODS["ros34pw2"])
-    status, t = advance(sysm.sid, p, A_PACK, B_PACK, C_PACK, E_PACK, P, 3.0, cfg, icfg, z, 0.0, T, True,
-                        np.zeros(L.ACC_LOG0 + 1), poinc, stats, np.zeros(L.N_CSTATE))
+    status, t = advance(records.problem(sysm.sid, p, cfg, icfg, SC),
+                        records.track(z, np.zeros(L.ACC_LOG0 + 1), poinc, stats, np.zeros(L.N_CSTATE)), 0.0, T, True)
     assert status == L.OK and t == T and stats[L.N_DECOMP] == stats[L.N_STEPS]
     k = stats[L.N_STORED]
     t_exact = np.pi / 2 + 2 * np.pi * np.arange(k)      # x = cos t crosses 0 downwards
@@ -437,7 +436,8 @@ from stickslip_core.integrators.tableaus import RODAS5P  # noqa: E402
 
 R5 = RODAS5P
 S5 = R5.stages
-A5, B5, C5, E5, P5 = tableau_arrays(METHODS["rodas5p"])
+SC5 = SCHEMES["rodas5p"]
+A5, B5, E5, P5 = SC5.A, SC5.b, SC5.e, SC5.P
 
 
 def rooted_trees(order):
@@ -526,11 +526,11 @@ def test_rodas5p_is_not_a_w_method():
     # weights of the elementary differentials with a T-vertex (absent from the exact solution)
     t_vertex = [b @ G @ e, b @ alpha @ G @ e, b @ G @ alpha @ e, b @ G @ G @ e]
     assert max(abs(v) for v in t_vertex) > 1e-2, t_vertex
-    assert not R5.w_method and METHODS["rodas5p"].tableau.c[S5 + 1] == 1.0
+    assert not R5.w_method and SC5.exact_jacobian
 
 
-def test_rodas5p_packed_arrays_are_the_published_coefficients():
-    """The round trip transformed -> (alpha, Gamma, b) -> packed arrays returns the printed
+def test_rodas5p_scheme_arrays_are_the_published_coefficients():
+    """The round trip transformed -> (alpha, Gamma, b) -> the kernel's scheme returns the printed
     coefficients, and the method is stiffly accurate twice (y1 and y1_hat are the last two
     stage values), so the error estimate is u_8."""
     a6 = np.array([-7.502846399306121, 2.561846144803919, -11.627539656261098, -0.18268767659942256,
@@ -539,15 +539,17 @@ def test_rodas5p_packed_arrays_are_the_published_coefficients():
     # (11.6), not to each entry (0.0302 comes back 3e-15 off with numpy 2.4)
     np.testing.assert_allclose(A5[5, :5], a6, rtol=1e-13, atol=1e-13)
     np.testing.assert_allclose(A5[7], np.concatenate([a6, [1.0, 1.0, 0.0]]), rtol=1e-13, atol=1e-13)
-    assert A5[S5 + 3, 0] == pytest.approx(147.12150275711716, rel=1e-13)    # C41
-    assert A5[S5 + 7, 6] == pytest.approx(-9.48861652309627, rel=1e-12)     # C87
-    assert A5[2 * S5, 0] == pytest.approx(25.948786856663858, rel=1e-15)    # h21
+    assert A5.shape == (S5, S5) and SC5.C.shape == (S5, S5)
+    assert SC5.C[3, 0] == pytest.approx(147.12150275711716, rel=1e-13)    # C41
+    assert SC5.C[7, 6] == pytest.approx(-9.48861652309627, rel=1e-12)     # C87
+    assert SC5.H[0, 0] == pytest.approx(25.948786856663858, rel=1e-15)    # h21
     np.testing.assert_allclose(B5, np.concatenate([a6, [1, 1, 1]]), rtol=1e-13, atol=1e-13)
     np.testing.assert_allclose(E5[:S5], np.eye(S5)[-1], atol=1e-13)
     beta = R5.alpha + R5.gamma_matrix
     np.testing.assert_allclose(R5.b_sol, beta[-1], atol=1e-14)
     np.testing.assert_allclose(R5.b_emb, beta[-2], atol=1e-14)
-    assert C5[S5] == pytest.approx(0.21193756319429014, rel=1e-15) and C5[S5 + 2] == 0.0
+    assert SC5.gamma == pytest.approx(0.21193756319429014, rel=1e-15) and not SC5.filtered
+    np.testing.assert_allclose(SC5.c, R5.alpha.sum(axis=1), atol=0)     # the Butcher nodes
 
 
 def _stability(tab, b, z):
@@ -566,7 +568,7 @@ def test_rodas5p_is_l_stable_with_an_l_stable_embedded_method():
 def test_rodas5p_dense_output_has_order_four():
     """y(theta) = y0 + sum_j u_j [m_j theta + sum_r H_rj theta^r (1 - theta)] satisfies the
     conditions b(theta) . k(t) = theta^|t| / gamma(t) for |t| <= 4 (not 5) at every theta, and
-    the packed P evaluates it from K[1] = (y1 - y0)/h, K[1 + r] = D_r/h."""
+    the scheme's P evaluates it from K[1] = (y1 - y0)/h, K[1 + r] = D_r/h."""
     H = np.asarray(R5.dense)
     for th in (0.2, 0.5, 0.9):
         m_th = B5 * th + sum(H[r] * th ** (r + 1) * (1 - th) for r in range(H.shape[0]))
@@ -594,7 +596,7 @@ def _extended_reference(system, z0, T, m):
     return solve_ivp(F, (0.0, T), z0, method="DOP853", rtol=1e-13, atol=1e-13).y[:, -1]
 
 
-def _rodas_fixed_steps(system, z0, T, nsteps, m, c_packed=C5):
+def _rodas_fixed_steps(system, z0, T, nsteps, m, sc=SC5):
     sy = get_system(system)
     p = sy.param_vector(sy.params())
     n = sy.dim
@@ -605,14 +607,14 @@ def _rodas_fixed_steps(system, z0, T, nsteps, m, c_packed=C5):
     z = z0.copy()
     extended_rhs(sy.sid, p, z, n, m, True, w["K"][0], w["J"])
     for _ in range(nsteps):
-        ros_step(sy.sid, p, z, T / nsteps, A5, B5, c_packed, E5, n, m, True, w["K"], w["W"], w["z_new"],
+        ros_step(sy.sid, p, z, T / nsteps, sc, n, m, True, w["K"], w["W"], w["z_new"],
                  w["z_tmp"], w["err"], w["J"], False, w["Minv"], w["Mw"], w["Hs"], w["counts"])
         z[:] = w["z_new"]
         w["K"][0] = w["K"][S5]
     return z
 
 
-def _measured_orders(system, c_packed, m=2, T=0.5, steps=(25, 50, 100)):
+def _measured_orders(system, sc, m=2, T=0.5, steps=(25, 50, 100)):
     n = get_system(system).dim
     rng = np.random.default_rng(4)
     z0 = np.zeros(n * (1 + m) + 1)
@@ -621,7 +623,7 @@ def _measured_orders(system, c_packed, m=2, T=0.5, steps=(25, 50, 100)):
     ref = _extended_reference(system, z0, T, m)
     errs = []
     for k in steps:
-        z = _rodas_fixed_steps(system, z0, T, k, m, c_packed)
+        z = _rodas_fixed_steps(system, z0, T, k, m, sc)
         errs.append([np.max(np.abs(z[:n] - ref[:n])), np.max(np.abs(z[n:-1] - ref[n:-1])), abs(z[-1] - ref[-1])])
     errs = np.array(errs)
     return np.log2(errs[-2] / errs[-1]), errs
@@ -632,7 +634,7 @@ def test_rodas5p_order_five_for_state_tangent_vectors_and_divergence(system):
     """Fixed steps against DOP853 at 1e-13 on systems whose Hessian coupling is non-zero: order 5
     for the state, two tangent vectors and the divergence integral (tau needs grad tr J: with
     hyperrossler tr J = a + x + d)."""
-    rates, errs = _measured_orders(system, C5)
+    rates, errs = _measured_orders(system, SC5)
     assert np.all(np.abs(rates[:2] - 5.0) < 0.35), (rates, errs)
     assert errs[-1, 2] < 1e-11 or abs(rates[2] - 5.0) < 0.5, (rates, errs)
 
@@ -649,24 +651,21 @@ def test_incremental_stages_are_the_full_stage_sums():
         if R5.increments[i]:
             np.testing.assert_allclose(a5[i], a5[i - 1] + np.eye(S5)[i - 1], rtol=0, atol=1e-13)
     np.testing.assert_allclose(B5, a5[-1] + np.eye(S5)[-1], rtol=0, atol=1e-13)
-    c_full = C5.copy()
-    c_full[S5 + 3:] = 0.0
+    full = SC5._replace(increments=np.zeros_like(SC5.increments))
     for system in ("stickslip", "hyperrossler"):
         n = get_system(system).dim
         z0 = np.zeros(2 * n + 1)
         z0[:n] = get_system(system).default_x0
         z0[n:2 * n] = np.linspace(0.3, 0.7, n)
         a = _rodas_fixed_steps(system, z0, 0.2, 10, 1)
-        b = _rodas_fixed_steps(system, z0, 0.2, 10, 1, c_full)
+        b = _rodas_fixed_steps(system, z0, 0.2, 10, 1, full)
         np.testing.assert_allclose(a, b, rtol=1e-13, atol=1e-13)
 
 
 def test_rodas5p_without_the_hessian_coupling_loses_its_tangent_order():
-    """The same steps with the block-diagonal T of the W-methods (c[s + 1] = 0): the state keeps
-    order 5 (its block is exact), the tangent vectors and tau fall to order 2."""
-    c_w = C5.copy()
-    c_w[S5 + 1] = 0.0
-    rates, errs = _measured_orders("hyperrossler", c_w)
+    """The same steps with the block-diagonal T of the W-methods (exact_jacobian off): the state
+    keeps order 5 (its block is exact), the tangent vectors and tau fall to order 2."""
+    rates, errs = _measured_orders("hyperrossler", SC5._replace(exact_jacobian=False))
     assert abs(rates[0] - 5.0) < 0.35 and rates[1] < 2.6 and rates[2] < 2.6, (rates, errs)
 
 
@@ -685,8 +684,8 @@ def _harmonic_rodas(h, T=10.0):
     z = np.array([1.0, 0.0, 0.0])
     poinc = np.zeros((16, 3))
     stats = np.zeros(L.N_STATS, dtype=np.int64)
-    status, t = advance(sysm.sid, p, A5, B5, C5, E5, P5, 5.0, cfg, icfg, z, 0.0, T, True,
-                        np.zeros(L.ACC_LOG0 + 1), poinc, stats, np.zeros(L.N_CSTATE))
+    status, t = advance(records.problem(sysm.sid, p, cfg, icfg, SC5),
+                        records.track(z, np.zeros(L.ACC_LOG0 + 1), poinc, stats, np.zeros(L.N_CSTATE)), 0.0, T, True)
     assert status == L.OK and t == T
     k = stats[L.N_STORED]
     t_exact = np.pi / 2 + 2 * np.pi * np.arange(k)

@@ -1,20 +1,23 @@
 """Integrators: explicit Runge-Kutta methods as tableaus, the Rosenbrock family, one step-size
-controller, one dense-output routine, one driver; the event-driven exact model beside them.
+controller, one dense-output routine, one loop for every family (``driver.advance``), the
+event-driven exact model's hooks beside them.
 
-``METHODS`` maps a user-facing name to how the driver runs it.
+``METHODS`` maps a user-facing name to how the driver runs it, ``SCHEMES`` to the coefficient
+record the kernels read (``records.Scheme``).
 """
 from dataclasses import dataclass
 
 import numpy as np
 
 from . import layout
+from .records import scheme
 from .tableaus import DOP853, DP5, RK4, RODAS5P, ROS34PW2, Tableau
 
 
 @dataclass(frozen=True)
 class Method:
     name: str
-    tableau: Tableau          # or a RosenbrockTableau (same A, b, c, e, P interface)
+    tableau: Tableau          # or a RosenbrockTableau
     family: int
     controller: int
     summary: str
@@ -43,7 +46,4 @@ METHODS = {
 }
 
 
-def tableau_arrays(method):
-    t = method.tableau
-    return (np.ascontiguousarray(t.A), np.ascontiguousarray(t.b), np.ascontiguousarray(t.c),
-            np.ascontiguousarray(t.e), np.ascontiguousarray(t.P, dtype=np.float64).reshape(t.P.shape))
+SCHEMES = {name: scheme(m.tableau, m.q) for name, m in METHODS.items()}

@@ -31,3 +31,36 @@ def dense_component(i, theta, h, z0, z1, K, s, P):
 def dense_state(theta, h, z0, z1, K, s, P, n, out):
     for i in range(n):
         out[i] = dense_component(i, theta, h, z0, z1, K, s, P)
+
+
+@nb.njit(cache=True, _nrt=False)
+def locate(k, c, ta, tb, ga, gb, h, z0, z1, K, s, P):
+    """Root of the interpolant's component k minus c in [ta, tb], where it changes sign from ga
+    to gb (the Illinois method: regula falsi with the stagnant end's value halved)."""
+    side = 0
+    tr = ta
+    for _ in range(100):
+        tr = (ta * gb - tb * ga) / (gb - ga)
+        gr = dense_component(k, tr, h, z0, z1, K, s, P) - c
+        if gr == 0.0 or (tb - ta) < 1e-15:
+            break
+        if gr * gb > 0.0:
+            tb, gb = tr, gr
+            if side == -1:
+                ga *= 0.5
+            side = -1
+        else:
+            ta, ga = tr, gr
+            if side == 1:
+                gb *= 0.5
+            side = 1
+    return tr
+
+
+@nb.njit(cache=True, _nrt=False)
+def restrict(P, th, s, Psub):
+    """Psub = the interpolant on [0, th] as one on [0, 1]: theta' = theta / th scales P's column
+    r by th^r (rows 0..s; a row s + 1 left zero carries the slope at the cut, weight 0)."""
+    for j in range(s + 1):
+        for r in range(P.shape[1]):
+            Psub[j, r] = P[j, r] * th ** r

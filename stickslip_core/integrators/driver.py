@@ -1,7 +1,12 @@
-"""The integration driver: steps, step control, sections, re-orthonormalisation, accumulators.
+"""The one integration loop of every method family: steps, step control, events, sections,
+re-orthonormalisation, accumulators.
 
-``advance`` integrates the extended system (state, m tangent vectors, divergence integral)
-from t0 to t1 with any step family and controller, and on every accepted step
+``advance(problem, track, t0, t1, accumulate)`` integrates the extended system (state, m tangent
+vectors, divergence integral) from t0 to t1 with the records of ``records`` (``Problem``: system,
+parameters, settings, the schemes; ``Track``: the arrays it updates), whatever the family:
+explicit Runge-Kutta (``erk``), Rosenbrock (``rosenbrock``), the per-step switch between the two,
+or the exact model's mode steps (``exact``, whose events cut a step and whose transitions are
+hooks of this loop). On every accepted step it
 
 * locates crossings of the section ``x[k] = c`` on the dense output (Illinois root finding on
   the interpolant, so each crossing is as accurate as the integrator; a double crossing inside
@@ -10,28 +15,35 @@ from t0 to t1 with any step family and controller, and on every accepted step
   accumulators (QR every step: while a mass sticks the tangent dynamics contract at rates of
   1e2..1e4, and a coarser schedule lets the vectors collapse; Benettin et al. 1980, Shimada &
   Nagashima 1979);
-* accumulates the time each friction contact spends with |w| below the stick threshold.
+* accumulates the time each friction contact spends stuck (|w| below the stick threshold; in
+  stick mode for the exact model).
 
-It is called in segments by ``lyapunov``/``point`` (transient, then blocks of the averaging
-time), carrying its controller state in ``cstate``; it never raises and returns a status code.
+Step control is ``control``'s (the error norm, PI and predictive factors) and the starting step
+is Hairer et al.'s (1993, II.4), both written once here for every family. It is called in
+segments by ``orbit.Stepper`` (transient, then blocks of the averaging time), carrying its
+controller state in ``cstate``; it never raises and returns a status code.
 """
 import math
+from collections import namedtuple
 
 import numba as nb
 import numpy as np
 
 from ..systems import kernels as sysk
+from . import exact as ex
 from . import layout as L
 from .control import combined_norm, error_norm, paper_factor, pi_factor, predictive_factor
-from .dense import dense_component, dense_state
+from .dense import dense_component, dense_state, locate, restrict
 from .erk import dense_stages, erk_step
 from .rosenbrock import dense_rows, ros_step
 from .variational import extended_rhs, tangent_rhs
 
+# The step floor: no step below 4 ulp of t, nor below _H_TINY at t = 0 (where eps |t| vanishes:
+# repeated rejections would otherwise shrink h to zero and loop until max_steps).
 _EPS_T = 4.0 * 2.220446049250313e-16
-# Smallest step at t = 0 (where eps |t| vanishes): repeated rejections would otherwise shrink h
-# to zero and loop until max_steps.
 _H_TINY = 1e-300
+
+_Work = namedtuple("_Work", "K Psub z_new z_tmp z_ev err J W Minv Mw Hs w counts mode hit th_c")
 
 
 @nb.njit(cache=True, _nrt=False, inline="always")
@@ -76,38 +88,24 @@ def starting_step(z, K0, f1, h0, d1, n, q, rtol, atol, hmax):
 
 
 @nb.njit(cache=True, _nrt=False)
-def _initial_step(sid, p, z, K0, n, q, rtol, atol, hmax, work, f1):
+def _field(sid, p, mode, x, out):
+    """out = f(x), the state's field: the system's, or the exact model's in its mode."""
+    if sid == sysk.STICKSLIP_EXACT:
+        ex.mode_field(p, mode, x, out)
+    else:
+        sysk.rhs(sid, x, p, out)
+
+
+@nb.njit(cache=True, _nrt=False)
+def _initial_step(sid, p, mode, z, K0, n, q, rtol, atol, hmax, work, f1):
     """Starting step of Hairer et al. (1993, II.4) from the state part."""
     h0, d1 = euler_probe(z, K0, n, rtol, atol, hmax, work)
     if not h0 > 0.0:
         # f(x0) (or x0) is not finite in float64: any positive step will do, the first step
         # is then non-finite and the driver's rejections end the run with status nonfinite.
         return min(1e-6, hmax)
-    sysk.rhs(sid, work[:n], p, f1)
+    _field(sid, p, mode, work[:n], f1)
     return starting_step(z, K0, f1, h0, d1, n, q, rtol, atol, hmax)
-
-
-@nb.njit(cache=True, _nrt=False)
-def _locate(k, c, ta, tb, ga, gb, h, z0, z1, K, s, P):
-    """Root of the interpolant's component k minus c in [ta, tb] (Illinois method)."""
-    side = 0
-    tr = ta
-    for _ in range(100):
-        tr = (ta * gb - tb * ga) / (gb - ga)
-        gr = dense_component(k, tr, h, z0, z1, K, s, P) - c
-        if gr == 0.0 or (tb - ta) < 1e-15:
-            break
-        if gr * gb > 0.0:
-            tb, gb = tr, gr
-            if side == -1:
-                ga *= 0.5
-            side = -1
-        else:
-            ta, ga = tr, gr
-            if side == 1:
-                gb *= 0.5
-            side = 1
-    return tr
 
 
 @nb.njit(cache=True, _nrt=False)
@@ -167,25 +165,22 @@ def _sections(k, c, direction, t, h, z0, z1, K, s, P, n, poinc, stats):
         gm = dense_component(k, tm, h, z0, z1, K, s, P) - c
         if gm * g0 < 0.0:
             if _wanted(g0, gm, direction):
-                _record(_locate(k, c, 0.0, tm, g0, gm, h, z0, z1, K, s, P), t, h, z0, z1, K, s, P, n, poinc, stats)
+                _record(locate(k, c, 0.0, tm, g0, gm, h, z0, z1, K, s, P), t, h, z0, z1, K, s, P, n, poinc, stats)
             if _wanted(gm, g1, direction):
-                _record(_locate(k, c, tm, 1.0, gm, g1, h, z0, z1, K, s, P), t, h, z0, z1, K, s, P, n, poinc, stats)
+                _record(locate(k, c, tm, 1.0, gm, g1, h, z0, z1, K, s, P), t, h, z0, z1, K, s, P, n, poinc, stats)
         return
     if _wanted(g0, g1, direction):
-        theta = 1.0 if g1 == 0.0 else _locate(k, c, 0.0, 1.0, g0, g1, h, z0, z1, K, s, P)
+        theta = 1.0 if g1 == 0.0 else locate(k, c, 0.0, 1.0, g0, g1, h, z0, z1, K, s, P)
         _record(theta, t, h, z0, z1, K, s, P, n, poinc, stats)
 
 
 # Per-step stiffness switch (as LSODA switches between Adams and BDF, Petzold 1983; the explicit
 # side's test is Hairer's in DOPRI5, Hairer & Wanner 1996, IV.2): after SWITCH_AFTER consecutive
 # accepted steps that call for it, an explicit run moves to the Rosenbrock method where h |lambda|
-# exceeds TO_STIFF (DP5's real stability interval ends at 3.3), and a Rosenbrock run moves back where
-# h rho(J) stays below TO_EXPLICIT, a step the explicit method takes stably at a third of the cost.
-# TO_STIFF is 2, not 3: where a mass creeps (|w| a few 1/eps) DP5 ran at h |lambda| = 1.5..3 with its
-# estimate just under 3 (40k of the 75k DP5 steps on the Fig. 28 line at gamma 0.25, rtol 1e-6),
-# held there by stability while Rosenbrock steps are several times longer: at 2 that point takes
-# 0.81x the CPU time at rtol 1e-8 (340k instead of 500k steps), the other sticking cases of
-# benchmarks/stiff.py 0.94-1.00x (side by side in one process, medians of three runs).
+# exceeds TO_STIFF, and a Rosenbrock run moves back where h rho(J) stays below TO_EXPLICIT, a step
+# the explicit method takes stably at a fraction of the cost. TO_STIFF is below DP5's real
+# stability bound (3.3): where a mass creeps DP5 otherwise runs held at its stability limit while
+# Rosenbrock steps are several times longer (docs/stiff.md measures both thresholds' cost).
 TO_STIFF = 2.0
 TO_EXPLICIT = 1.5
 SWITCH_AFTER = 3
@@ -263,63 +258,46 @@ def orthonormalise(z, n, m, acc, accumulate):
 
 
 @nb.njit(cache=True)
-def advance(sid, p, A, b, c, e, P, q, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats, cstate):
-    """Integrate the extended system z from t0 to t1 with one method; see ``advance_switching``
-    for the arguments (this is it with the same tableau in both places)."""
-    return advance_switching(sid, p, A, b, c, e, P, q, A, b, c, e, P, q, cfg, icfg, z, t0, t1, accumulate,
-                             acc, poinc, stats, cstate)
-
-
-@nb.njit(cache=True)
-def advance_switching(sid, p, A, b, c, e, P, q, A2, b2, c2, e2, P2, q2, cfg, icfg, z, t0, t1, accumulate, acc,
-                      poinc, stats, cstate):
-    """Integrate the extended system z from t0 to t1. Returns (status, t reached).
-
-    sid: system id; p: parameter vector; (A, b, c, e, P): tableau, q: error order + 1 (the
-    Rosenbrock family takes its coefficients in the same arrays, see ``rosenbrock``); with
-    icfg[SWITCHING] set, (A, ..., q) is the explicit method and (A2, ..., q2) the Rosenbrock
-    one, and each step picks one of them (``_stiffness_switch``); cfg,
-    icfg: settings (``layout``); z: extended state (x, v_1..v_m, tau), updated in place;
-    accumulate: whether this segment counts (sections, logs, stick times, divergence);
-    acc, poinc, stats, cstate: accumulators, Poincare buffer (rows t, x), counters and
-    controller state, all updated in place.
-    """
-    n = poinc.shape[1] - 1
-    m = icfg[L.N_TANGENT]
-    s = max(b.size, b2.size)
-    N = z.size
-    K = np.empty((max(s + 1, P.shape[0], P2.shape[0]), N))   # P's rows beyond s + 1: extra dense stages
-    z_new = np.empty(N)
-    z_tmp = np.empty(N)
-    err = np.empty(N)
-    J = np.zeros((n, n))
-    # Rosenbrock: the stage increments; ERK: W[1..s-1] the stage arguments, W[0] a second estimate
-    W = np.empty((s + 1, N))
-    Minv = np.empty((n, n))                # Rosenbrock: the inverse iteration matrix
-    Mw = np.empty((n + 1, n))              # and the matrix it inverts, a solve's scratch
-    Hs = np.empty((n + max(m, 1), n, n))   # Rosenbrock second-derivative work
-    w = np.empty(2)
-    counts = np.zeros(2, dtype=np.int64)  # rhs, jac evaluations in this call
-    return _advance(sid, p, A, b, c, e, P, q, A2, b2, c2, e2, P2, q2, cfg, icfg, z, t0, t1, accumulate, acc,
-                    poinc, stats, cstate, K, z_new, z_tmp, err, J, W, Minv, Mw, Hs, w, counts)
+def advance(problem, track, t0, t1, accumulate):
+    """Integrate track.z from t0 to t1 as ``problem`` says (``records``); returns (status, t
+    reached). accumulate: whether this segment counts (sections, logs, stick times,
+    divergence). Allocates the work arrays once per call and runs ``_loop`` on them."""
+    n = track.poinc.shape[1] - 1
+    m = problem.icfg[L.N_TANGENT]
+    a, b = problem.explicit, problem.stiff
+    s = max(a.b.size, b.b.size)
+    N = track.z.size
+    rows = max(s + 2, a.P.shape[0], b.P.shape[0])      # P's rows beyond s + 1: extra dense stages
+    wk = _Work(np.zeros((rows, N)), np.zeros((s + 2, max(a.P.shape[1], 1))), np.empty(N), np.empty(N),
+               np.empty(N), np.empty(N), np.zeros((n, n)),
+               np.empty((s + 1, N)),           # stage arguments (ERK), increments u_i (Rosenbrock)
+               np.empty((n, n)), np.empty((n + 1, n)),      # the inverse iteration matrix, a solve's
+               np.empty((n + max(m, 1), n, n)),            # scratch, Rosenbrock second derivatives
+               np.empty(L.MAX_CONTACTS), np.zeros(2, dtype=np.int64),
+               np.zeros(ex.N_CONTACTS, dtype=np.int64), np.zeros(ex.N_CONTACTS, dtype=np.bool_),
+               np.empty(ex.N_CONTACTS))
+    return _loop(problem, track, wk, float(t0), float(t1), bool(accumulate))
 
 
 @nb.njit(cache=True, _nrt=False)
-def _advance(sid, p, A, b, c, e, P, q, A2, b2, c2, e2, P2, q2, cfg, icfg, z, t0, t1, accumulate, acc, poinc,
-             stats, cstate, K, z_new, z_tmp, err, J, W, Minv, Mw, Hs, w, counts):
-    """The loop of ``advance`` on the work arrays it allocated. Compiled without numba's
-    reference counting (``_nrt=False``), as is everything it calls: it allocates nothing, and
-    the atomic increments and decrements of the arrays' reference counts at every call and view
-    took a quarter of a DP5 step on the stick-slip model (perf: NRT_incref/NRT_decref 26%)."""
+def _loop(pb, tr, wk, t0, t1, accumulate):
+    """The loop of ``advance`` on its work arrays. Compiled without numba's reference counting
+    (``_nrt=False``), as is everything it calls: it allocates nothing, and the atomic reference
+    count updates at every call and array view would cost a sizeable share of a step."""
+    sid, p, cfg, icfg = pb.sid, pb.p, pb.cfg, pb.icfg
+    z, acc, poinc, stats, cstate = tr.z, tr.acc, tr.poinc, tr.stats, tr.cstate
+    K, z_new, z_tmp, err, J, W = wk.K, wk.z_new, wk.z_tmp, wk.err, wk.J, wk.W
+    counts, mode = wk.counts, wk.mode
     n = poinc.shape[1] - 1
     m = icfg[L.N_TANGENT]
     family = icfg[L.FAMILY]
+    exact = family == L.FAMILY_EXACT
     ctrl = icfg[L.CONTROLLER]
     need_div = icfg[L.NEED_DIVERGENCE] != 0
     sec_k = icfg[L.SECTION_INDEX]
     sec_dir = icfg[L.SECTION_DIRECTION]
     sec_c = cfg[L.SECTION_VALUE]
-    n_ctl = n * (1 + m) if icfg[L.TANGENT_IN_ERROR] != 0 else n
+    tan_err = icfg[L.TANGENT_IN_ERROR] != 0
     rtol = cfg[L.RTOL]
     atol = cfg[L.ATOL]
     rtol_t = cfg[L.TANGENT_RTOL] if cfg[L.TANGENT_RTOL] > 0.0 else rtol
@@ -327,18 +305,29 @@ def _advance(sid, p, A, b, c, e, P, q, A2, b2, c2, e2, P2, q2, cfg, icfg, z, t0,
     stick_thr = cfg[L.STICK_THRESHOLD]
     escape = cfg[L.ESCAPE_NORM]
     switching = icfg[L.SWITCHING] != 0
-    monodromy = icfg[L.MONODROMY] != 0
+    mono = icfg[L.MONODROMY] != 0
     if switching and cstate[L.C_FAMILY] > 0.0:
         family = int(cstate[L.C_FAMILY]) - 1
-    s = b.size
+    # the explicit scheme (the exact model's DP5) and the Rosenbrock one; the same unless switching
+    sa, sb = pb.explicit, pb.stiff
+    s = sa.b.size
     N = z.size
-    two_estimates = family == L.FAMILY_ERK and e.size > s + 1
+    two_estimates = family == L.FAMILY_ERK and sa.e.size > s + 1
+    live = m                      # tangent vectors alive (the exact model's collapse below m)
 
     z[N - 1] = 0.0
     start = start_status(z, n, escape)
     if start != L.OK:
         return start, t0
-    counts[1] += extended_rhs(sid, p, z, n, m, need_div, K[0], J)
+    status = L.OK
+    if exact:
+        live = ex.begin(p, z, n, m, mode, accumulate, acc, mono, err[:n])
+        if live > 0 and not (mono or orthonormalise(z, n, live, acc, accumulate)):
+            status = L.NONFINITE
+        ex.mode_rhs(p, mode, z, n, m, K[0], J)
+        counts[1] += 1
+    else:
+        counts[1] += extended_rhs(sid, p, z, n, m, need_div, K[0], J)
     counts[0] += 1
     # J = J(z) after every evaluation of F at z when F needs the Jacobian; a rejected step leaves
     # it at the rejected trial point (the Rosenbrock step then evaluates it again)
@@ -351,42 +340,45 @@ def _advance(sid, p, A, b, c, e, P, q, A2, b2, c2, e2, P2, q2, cfg, icfg, z, t0,
         if not h > 0.0:
             h = cfg[L.H_INIT]
             if not h > 0.0:
-                h = _initial_step(sid, p, z, K[0], n, q, rtol, atol, hmax, z_tmp, err[:n])
+                h = _initial_step(sid, p, mode, z, K[0], n, sa.q, rtol, atol, hmax, z_tmp, err[:n])
                 counts[0] += 1
     err_old = cstate[L.C_ERR_OLD] if cstate[L.C_ERR_OLD] > 0.0 else 1e-4
-    h_acc = cstate[L.C_H_ACC]            # the last accepted step (0: none of this family yet)
+    h_acc = cstate[L.C_H_ACC]            # the last accepted step (0: none of this family or mode yet)
     err_acc = cstate[L.C_ERR_ACC]
     t = t0
-    status = L.OK
     last_nonfinite = False
-    while t < t1:
+    while t < t1 and status == L.OK:
         if stats[L.N_STEPS] >= icfg[L.MAX_STEPS]:
             status = L.MAX_STEPS_REACHED
             break
-        h = min(h, hmax)
+        # With every contact stuck the exact model's field is linear (y' = v0, v' = 0): DP5 and
+        # its dense output are exact, the holding forces cubics of t and the sections crossings
+        # of linear functions, all found exactly on a step of any length, so h_max (which exists
+        # to resolve sections and stick times) is not applied in that mode.
+        all_stuck = exact and ex.n_stuck(mode) == ex.N_CONTACTS
+        if not all_stuck:
+            h = min(h, hmax)
         final = h >= t1 - t
-        if final:
-            h_try = t1 - t
-        else:
-            h_try = h
+        h_try = t1 - t if final else h
         if h_try < max(cfg[L.H_MIN], _EPS_T * abs(t), _H_TINY) and not final:
             status = L.NONFINITE if last_nonfinite else L.STEP_UNDERFLOW
             break
+        n_ctl = n * (1 + live) if tan_err else n
 
-        # One method: both tableaus are the same (``advance``); switching: the first is the
-        # explicit, the second the Rosenbrock method.
         if family == L.FAMILY_ERK:
-            s = b.size
-            Ps = P
-            qs = q
-            erk_step(sid, p, z, h_try, A, b, e, n, m, need_div, K, z_new, W, err, J, counts)
-        else:
-            s = b2.size
-            Ps = P2
-            qs = q2
-            ros_step(sid, p, z, h_try, A2, b2, c2, e2, n, m, need_div, K, W, z_new, z_tmp, err, J, j_current, Minv,
-                     Mw, Hs, counts)
+            sc = sa
+            erk_step(sid, p, z, h_try, sc.A, sc.b, sc.e, n, m, need_div, K, z_new, W, err, J, counts)
+        elif family == L.FAMILY_ROSENBROCK:
+            sc = sb
+            ros_step(sid, p, z, h_try, sc, n, m, need_div, K, W, z_new, z_tmp, err, J, j_current, wk.Minv, wk.Mw,
+                     wk.Hs, counts)
             stats[L.N_DECOMP] += 1
+        else:
+            sc = sa
+            ex.mode_step(p, mode, z, h_try, sc.A, sc.b, sc.e, n, m, K, z_new, W, err, J)
+            counts[0] += sc.b.size
+            counts[1] += sc.b.size
+        s = sc.b.size
         stats[L.N_STEPS] += 1
 
         finite = True
@@ -409,10 +401,10 @@ def _advance(sid, p, A, b, c, e, P, q, A2, b2, c2, e2, P2, q2, cfg, icfg, z, t0,
                 en = combined_norm(en, error_norm(W[0], z, z_new, n_ctl, rtol, atol, n, rtol_t))
             finite = finite and math.isfinite(en)
             accepted = finite and en <= 1.0
-            fac = pi_factor(en, err_old, qs, accepted) if finite else 0.1
+            fac = pi_factor(en, err_old, sc.q, accepted) if finite else 0.1
             if accepted:
                 if h_acc > 0.0:
-                    fac = min(fac, predictive_factor(en, err_acc, h_try, h_acc, qs))
+                    fac = min(fac, predictive_factor(en, err_acc, h_try, h_acc, sc.q))
                 h_acc = h_try
                 err_acc = max(en, 1e-2)
                 err_old = max(en, 1e-4)
@@ -427,44 +419,88 @@ def _advance(sid, p, A, b, c, e, P, q, A2, b2, c2, e2, P2, q2, cfg, icfg, z, t0,
             continue
         last_nonfinite = False
 
-        if sec_k >= 0 and accumulate:
-            if section_may_cross(sec_k, sec_c, z, z_new, K, s):
-                if family != L.FAMILY_ERK:
-                    dense_rows(A2, s, n, h_try, z, z_new, W, K)
-                elif Ps.shape[0] > s + 1:
-                    dense_stages(sid, p, z, h_try, A, s, Ps.shape[0], n, m, need_div, K, z_tmp, Minv, counts)
-            _sections(sec_k, sec_c, sec_dir, t, h_try, z, z_new, K, s, Ps, n, poinc, stats)
+        # The exact model's earliest transition inside the step cuts it there.
+        th = ex.earliest_event(p, mode, h_try, z, z_new, K, s, sc.P, wk.z_ev[:n], wk.th_c) if exact else ex.NO_EVENT
+        if th <= 1.0:
+            z_ev = wk.z_ev
+            ex.event_state(p, mode, th, wk.th_c, h_try, z, z_new, K, s, sc.P, N, z_ev, wk.hit)
+            dt = th * h_try
+            if sec_k >= 0 and accumulate:
+                # the sections of the cut step on the interpolant restricted to [0, th], with
+                # the slope at the cut in row s + 1 for the turning test
+                restrict(sc.P, th, s, wk.Psub)
+                ex.mode_field(p, mode, z_ev[:n], K[s + 1, :n])
+                _sections(sec_k, sec_c, sec_dir, t, dt, z, z_ev, K, s + 1, wk.Psub, n, poinc, stats)
+            t_next = t1 if (final and th == 1.0) else t + dt
+        else:
+            dt = h_try
+            # the cheap test first: the interpolant is read only on a step that may cross
+            if sec_k >= 0 and accumulate and section_may_cross(sec_k, sec_c, z, z_new, K, s):
+                if family == L.FAMILY_ROSENBROCK:
+                    dense_rows(sc.H, s, n, h_try, z, z_new, W, K)
+                elif sc.P.shape[0] > s + 1:
+                    dense_stages(sid, p, z, h_try, sc.A, s, sc.P.shape[0], n, m, need_div, K, z_tmp, wk.Minv,
+                                 counts)
+                _sections(sec_k, sec_c, sec_dir, t, h_try, z, z_new, K, s, sc.P, n, poinc, stats)
+            t_next = t1 if final else t + h_try
         if accumulate:
-            nc = sysk.slip_velocities(sid, z_new, p, w)
-            for i in range(nc):
-                if abs(w[i]) < stick_thr:
-                    acc[L.ACC_STICK0 + i] += h_try
-            acc[L.ACC_TIME] += h_try
-        t = t1 if final else t + h_try
+            if exact:
+                ex.add_stick_time(mode, dt, acc)
+            else:
+                nc = sysk.slip_velocities(sid, z_new, p, wk.w)
+                for i in range(nc):
+                    if abs(wk.w[i]) < stick_thr:
+                        acc[L.ACC_STICK0 + i] += dt
+            acc[L.ACC_TIME] += dt
+        t = t_next
         if switching:
             # W[s - 1]: the explicit step's last stage argument (unused on the Rosenbrock side)
             family_next = _stiffness_switch(family, h_try, z_new, W[s - 1], K, s, J, n, cstate)
             if family_next != family:
                 family = family_next
                 h_acc = 0.0      # the other method's error constants: no trend to extrapolate
-        for r in range(N):
-            z[r] = z_new[r]
-            K[0, r] = K[s, r]
+        if th <= 1.0:
+            for r in range(N):
+                z[r] = wk.z_ev[r]
+        else:
+            for r in range(N):
+                z[r] = z_new[r]
+                K[0, r] = K[s, r]
         big = 0.0
         for r in range(n):
             big = max(big, abs(z[r]))
         if big > escape:
             status = L.ESCAPED
             break
-        if m > 0:
-            if not (monodromy or orthonormalise(z, n, m, acc, accumulate)):
+        released = False
+        if th <= 1.0:
+            live, released = ex.transition(p, z, n, m, mode, wk.hit, live, accumulate, acc, stats, mono, err[:n])
+            if live > 0 and not (mono or orthonormalise(z, n, live, acc, accumulate)):
+                status = L.NONFINITE
+                break
+            ex.mode_rhs(p, mode, z, n, m, K[0], J)     # FSAL is broken by the new mode
+            counts[0] += 1
+            counts[1] += 1
+            h_acc = 0.0                                 # and the error's trend with it
+            if all_stuck and ex.n_stuck(mode) < ex.N_CONTACTS:
+                h_try = min(h_try, hmax)                # released: back under h_max (below)
+        elif live > 0:
+            if not (mono or orthonormalise(z, n, live, acc, accumulate)):
                 status = L.NONFINITE
                 break
             tangent_rhs(J, z, n, m, K[0])      # J is the Jacobian at z (last evaluation)
         if ctrl != L.CTRL_FIXED:
             h = h_try * fac if not final else max(h, h_try * fac)
+        if released:
+            # The step the stuck mode grew to is no guide to the slip that starts at rest
+            # relative to the belt and accelerates away: a fresh starting step in the new mode
+            # (one evaluation) instead of the rejections that would follow.
+            h = min(h, _initial_step(sid, p, mode, z, K[0], n, sa.q, rtol, atol, hmax, z_tmp, err[:n]))
+            counts[0] += 1
     if accumulate:
         acc[L.ACC_TRACE] += z[N - 1]
+        for j in range(live, m):
+            acc[L.ACC_LOG0 + j] = -math.inf
     cstate[L.C_H] = h
     cstate[L.C_ERR_OLD] = err_old
     cstate[L.C_H_ACC] = h_acc

@@ -11,14 +11,10 @@ h a_ij K_j are added to every later stage's argument, and h b_j K_j, h e_j K_j t
 and the error estimate. Stage j + 1 then waits only for its own last term, h a_{j+1,j} K_j,
 instead of the whole sum over the earlier stages: a Runge-Kutta step is a chain of dependent
 evaluations, and its length, not the count of multiply-adds (the same either way), sets the cost
-on a small system. Measured in one process, interleaved with the gathered form (each argument
-summed just before its stage by stage-outer axpys), in a bare DP5 loop at rtol 1e-8: Fig. 9 with
-the state alone 540 -> 440 ns per step, Lorenz 351 -> 232 ns; with one tangent vector 841 -> 735
-and 634 -> 513 ns. The helpers below are inlined into the step (numba's ``inline="always"``): as
-separately compiled functions the same sums cost more than the gathered form did (634 ns on Fig.
-9), since every call between compiled functions passes each array as a struct and returns a
-status, and nothing stays in registers across it. Each inner loop is a contiguous axpy over the
-extended state, and zero coefficients of the tableau (a third of DP5's) cost nothing.
+on a small system (docs/performance.md measures both forms). The helpers below are inlined into
+the step (numba's ``inline="always"``): every call between compiled functions passes each array
+as a struct, and nothing stays in registers across it. Each inner loop is a contiguous axpy over
+the extended state, and zero coefficients of the tableau cost nothing.
 """
 import numba as nb
 

@@ -1,9 +1,12 @@
 """Event-driven integration of the exact (Filippov) stick-slip model with Lyapunov exponents
 through saltation matrices.
 
-``advance_exact(p, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats, cstate)`` has the
-contract of ``driver.advance`` (same arrays, same layout, same status codes; z = (x, m tangent
-vectors, tau)). The system is ``systems.stickslip_exact``; its state never leaves the mode it
+``driver.advance`` integrates it (icfg[FAMILY] = FAMILY_EXACT, the DP5 scheme): the one loop of
+every method family, with the same records, layout and status codes (z = (x, m tangent
+vectors, tau)). This module holds what is the exact model's own, the hooks that loop calls:
+the mode field and step (``mode_rhs``, ``mode_step``), the events (``earliest_event``,
+``event_state``) and the transitions with their saltation matrices (``begin``,
+``transition``). The system is ``systems.stickslip_exact``; its state never leaves the mode it
 is in except at an event, so the integration is
 
 1. **Modes.** Each contact is stuck (``STICK``) or slips on a branch +1 / -1. The mode at the
@@ -11,11 +14,11 @@ is in except at an event, so the integration is
    if |F_i| <= limit_i, else the branch sgn F_i), so nothing but z needs to be carried between
    calls. Within a mode the vector field is smooth and is integrated by Dormand-Prince 5(4)
    (``tableaus.DP5``) with the PI controller of ``control`` and the tangent vectors inside the
-   error norm, exactly as in ``driver``.
+   error norm, in ``driver``'s loop.
 2. **Events** are located on the dense output of every accepted step (root finding on the
    interpolant, the approach of Hairer et al. 1993, II.6, and of Olejnik & Awrejcewicz's
    stick-slip computations, Nonlinear Dyn. 73, 2013): a slipping contact reaches w_i = 0
-   (``driver._locate`` on the velocity component); a stuck contact's holding force reaches its
+   (``dense.locate`` on the velocity component); a stuck contact's holding force reaches its
    limit (Illinois iteration on lim_i - |F_i(x(theta))|, which is not a state component). When
    the event function turns back inside a step (both end values on the safe side, end
    slopes of opposite sign), a golden-section probe of the interpolant finds the dip: the
@@ -49,7 +52,7 @@ is in except at an event, so the integration is
    direction is revived at the next release with the released velocity direction, which is
    orthogonal to every live vector (they all have a zero component there), so the exponents
    describe the attractor and not a stick that only occurred during the transient. QR by
-   modified Gram-Schmidt every step on the live vectors (``driver.orthonormalise``).
+   modified Gram-Schmidt every step on the live vectors (``variational.orthonormalise``).
 5. **Divergence.** tau integrates tr J_mode (the trace of the mode's Jacobian, i.e. of the
    Jacobian on the reduced tangent space: a stuck velocity contributes 0, not the -eps-sized
    spike of the smoothed law) and adds log|det S| at every event: log|a+/a-| at a pass-through,
@@ -63,41 +66,30 @@ is in except at an event, so the integration is
    projection followed by a flow is not volume-like in the surviving subspace), which is why
    the identity is stated on det Phi and not on the finite part.
 
-Every kernel returns a status code and never raises; ``max_steps`` bounds every loop.
+No hook raises; ``max_steps`` bounds the loop.
 """
 import math
 
 import numba as nb
-import numpy as np
 
 from ..systems import stickslip_exact as sx
 from . import layout as L
-from .control import error_norm, pi_factor, predictive_factor
-from .dense import dense_component, dense_state
-from .driver import (_EPS_T, _H_TINY, _locate, _sections, euler_probe, orthonormalise, section_may_cross,
-                     start_status, starting_step)
+from .dense import dense_component, dense_state, locate
 from .erk import begin_step, end_step, scatter_stage, stage_argument
-from .tableaus import DP5
 from .variational import tangent_rhs
 
-_A = np.ascontiguousarray(DP5.A)
-_B = np.ascontiguousarray(DP5.b)
-_E = np.ascontiguousarray(DP5.e)
-_P = np.ascontiguousarray(DP5.P, dtype=np.float64)
-_Q = float(min(DP5.order, DP5.error_order) + 1)
-
 _GOLD = 0.3819660112501051          # 2 - golden ratio
-_NO_EVENT = 2.0
-_N_STATE = 4
+NO_EVENT = 2.0                      # theta of "no event in this step" (events lie in (0, 1])
+N_CONTACTS = sx.N_CONTACTS
+N_STATE = 4                         # (y1, y1dot, y2, y2dot)
 _KIND_SLIP, _KIND_STICK = 0, 1
 
 
 @nb.njit(cache=True, _nrt=False, inline="always")
-def _mode_rhs(p, mode, z, n, m, out, J):
-    """out = F_mode(z) for the extended state; J = J_mode(x) on exit. Inlined into the step and
-    the loop, as are the model's rhs, jac, holding_force and slip_acceleration: a quarter off
-    an exact step (Figs. 7 and 17, one tangent vector, in one process against the calls: 0.77,
-    0.76x), for a first compilation of 35 s instead of 17 s."""
+def mode_rhs(p, mode, z, n, m, out, J):
+    """out = F_mode(z) for the extended state; J = J_mode(x) on exit. Inlined into the step,
+    as are the model's rhs, jac, holding_force and slip_acceleration (calls between compiled
+    functions pass every array as a struct), at the price of a longer first compilation."""
     sx.rhs(z[:n], p, mode, out[:n])
     tr = sx.jac(z[:n], p, mode, J)
     tangent_rhs(J, z, n, m, out)
@@ -105,7 +97,7 @@ def _mode_rhs(p, mode, z, n, m, out, J):
 
 
 @nb.njit(cache=True, _nrt=False)
-def _mode_step(p, mode, z, h, A, b, e, n, m, K, z_new, Z, err, J):
+def mode_step(p, mode, z, h, A, b, e, n, m, K, z_new, Z, err, J):
     """One explicit RK step of the mode's field, with ``erk.erk_step``'s conventions and its
     sums (K[0] = F(z) on entry; K[s] = F(z_new), J = J(z_new), err = h sum e_j K_j on exit;
     Z[1..s-1] the stage arguments)."""
@@ -115,9 +107,9 @@ def _mode_step(p, mode, z, h, A, b, e, n, m, K, z_new, Z, err, J):
     for j in range(s):
         if j + 1 < s:
             stage_argument(h, A, K, j, Z, N)
-            _mode_rhs(p, mode, Z[j + 1], n, m, K[j + 1], J)
+            mode_rhs(p, mode, Z[j + 1], n, m, K[j + 1], J)
         scatter_stage(h, A, b, e, K, j, s, Z, z_new, err, err, False, N)
-    _mode_rhs(p, mode, z_new, n, m, K[s], J)
+    mode_rhs(p, mode, z_new, n, m, K[s], J)
     end_step(h, e, K, s, err, err, False, N)
 
 
@@ -129,7 +121,7 @@ def _g(kind, i, sigma, theta, h, z0, z1, K, s, P, p, xw):
     sigma w_i for a contact slipping on branch sigma, limit_i - |F_i| for a stuck one."""
     if kind == _KIND_SLIP:
         return sigma * (dense_component(sx.velocity_index(i), theta, h, z0, z1, K, s, P) - p[sx.V0])
-    dense_state(theta, h, z0, z1, K, s, P, _N_STATE, xw)
+    dense_state(theta, h, z0, z1, K, s, P, N_STATE, xw)
     return sx.static_limit(i, p) - abs(sx.holding_force(i, xw, p))
 
 
@@ -209,24 +201,24 @@ def _slip_event(i, sigma, h, z0, z1, K, s, P, p, xw):
             if not _g(_KIND_SLIP, i, sigma, ta, h, z0, z1, K, s, P, p, xw) > 0.0:
                 return ta
         ga = dense_component(k, ta, h, z0, z1, K, s, P) - v0
-        return _locate(k, v0, ta, 1.0, ga, z1[k] - v0, h, z0, z1, K, s, P)
+        return locate(k, v0, ta, 1.0, ga, z1[k] - v0, h, z0, z1, K, s, P)
     if g0 > 0.0 and g1 > 0.0 and sigma * K[0, k] < 0.0 and sigma * K[s, k] > 0.0:
         # w turns back inside the step: probe the dip (a grazing double crossing).
         tn = _probe(_KIND_SLIP, i, sigma, False, h, z0, z1, K, s, P, p, xw)
         gn = dense_component(k, tn, h, z0, z1, K, s, P) - v0
         if sigma * gn < 0.0:
-            return _locate(k, v0, 0.0, tn, z0[k] - v0, gn, h, z0, z1, K, s, P)
+            return locate(k, v0, 0.0, tn, z0[k] - v0, gn, h, z0, z1, K, s, P)
         if gn == 0.0:
             return tn
-    return _NO_EVENT
+    return NO_EVENT
 
 
 @nb.njit(cache=True, _nrt=False)
 def _stick_event(i, h, z0, z1, K, s, P, p, xw):
     """Earliest theta in (0, 1] at which stuck contact i's holding force reaches its limit."""
     lim = sx.static_limit(i, p)
-    f0 = sx.holding_force(i, z0[:_N_STATE], p)
-    f1 = sx.holding_force(i, z1[:_N_STATE], p)
+    f0 = sx.holding_force(i, z0[:N_STATE], p)
+    f1 = sx.holding_force(i, z1[:N_STATE], p)
     g0 = lim - abs(f0)
     g1 = lim - abs(f1)
     if g1 < 0.0:
@@ -240,20 +232,20 @@ def _stick_event(i, h, z0, z1, K, s, P, p, xw):
                 ga = 1e-300
         return _release_root(i, ta, 1.0, ga, g1, h, z0, z1, K, s, P, p, xw)
     if g0 > 0.0 and g1 > 0.0:
-        d0 = -math.copysign(1.0, f0) * sx.holding_force_rate(i, z0[:_N_STATE], K[0, :_N_STATE], p)
-        d1 = -math.copysign(1.0, f1) * sx.holding_force_rate(i, z1[:_N_STATE], K[s, :_N_STATE], p)
+        d0 = -math.copysign(1.0, f0) * sx.holding_force_rate(i, z0[:N_STATE], K[0, :N_STATE], p)
+        d1 = -math.copysign(1.0, f1) * sx.holding_force_rate(i, z1[:N_STATE], K[s, :N_STATE], p)
         if d0 < 0.0 and d1 > 0.0:
             tn = _probe(_KIND_STICK, i, 0.0, False, h, z0, z1, K, s, P, p, xw)
             gn = _g(_KIND_STICK, i, 0.0, tn, h, z0, z1, K, s, P, p, xw)
             if gn < 0.0:
                 return _release_root(i, 0.0, tn, g0, gn, h, z0, z1, K, s, P, p, xw)
-    return _NO_EVENT
+    return NO_EVENT
 
 
 # ----------------------------------------------------------------------------- transitions
 
 @nb.njit(cache=True, _nrt=False)
-def _n_stuck(mode):
+def n_stuck(mode):
     c = 0
     for i in range(mode.size):
         if mode[i] == sx.STICK:
@@ -272,7 +264,7 @@ def _project_stuck(i, z, n, m, mode, live, accumulate, acc, mono):
     for j in range(m):
         z[n + j * n + k] = 0.0
     z[z.size - 1] = -math.inf
-    d = n - _n_stuck(mode)
+    d = n - n_stuck(mode)
     if live > d and not mono:
         for j in range(d, live):
             for r in range(n):
@@ -370,64 +362,19 @@ def infer_mode(x, p, mode):
                 mode[i] = 1 if F >= 0.0 else -1
 
 
-# ----------------------------------------------------------------------------- the loop
+# ----------------------------------------------------------------------------- the loop's hooks
 
 @nb.njit(cache=True, _nrt=False)
-def _mode_starting_step(p, mode, z, K, n, q, rtol, atol, hmax, xw, f):
-    """``driver``'s starting step (Hairer et al. 1993, II.4) with the mode's field; K[0] = F(z)."""
-    h0, d1 = euler_probe(z, K[0], n, rtol, atol, hmax, xw)
-    if not h0 > 0.0:
-        return min(1e-6, hmax)
-    sx.rhs(xw, p, mode, f)
-    return starting_step(z, K[0], f, h0, d1, n, q, rtol, atol, hmax)
-
-
-@nb.njit(cache=True)
-def _advance(A, b, e, P, q, p, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats, cstate):
-    """Allocate the work arrays and run ``_loop`` on them."""
-    n = _N_STATE
-    s = b.size
-    N = z.size
-    K = np.zeros((s + 2, N))           # row s + 1: slope at a cut point (sections of a cut step)
-    Psub = np.zeros((s + 2, P.shape[1]))
-    z_new = np.empty(N)
-    Z = np.empty((b.size, N))     # stage arguments of ``_mode_step``
-    z_ev = np.empty(N)
-    err = np.empty(N)
-    J = np.zeros((n, n))
-    xw = np.empty(n)
-    f = np.empty(n)
-    mode = np.zeros(sx.N_CONTACTS, dtype=np.int64)
-    hit = np.zeros(sx.N_CONTACTS, dtype=np.bool_)
-    th_c = np.empty(sx.N_CONTACTS)
-    return _loop(A, b, e, P, q, p, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats, cstate,
-                 K, Psub, z_new, Z, z_ev, err, J, xw, f, mode, hit, th_c)
+def mode_field(p, mode, x, out):
+    """out = f_mode(x), the state's field alone (a starting step's probe, a cut step's slope)."""
+    sx.rhs(x, p, mode, out)
 
 
 @nb.njit(cache=True, _nrt=False)
-def _loop(A, b, e, P, q, p, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats, cstate,
-          K, Psub, z_new, Z, z_ev, err, J, xw, f, mode, hit, th_c):
-    """The event-driven loop on the work arrays of ``_advance``, compiled without reference
-    counting as ``driver._advance`` is (everything it calls too)."""
-    n = _N_STATE
-    m = icfg[L.N_TANGENT]
-    sec_k = icfg[L.SECTION_INDEX]
-    sec_dir = icfg[L.SECTION_DIRECTION]
-    sec_c = cfg[L.SECTION_VALUE]
-    tan_err = icfg[L.TANGENT_IN_ERROR] != 0
-    rtol = cfg[L.RTOL]
-    atol = cfg[L.ATOL]
-    rtol_t = cfg[L.TANGENT_RTOL] if cfg[L.TANGENT_RTOL] > 0.0 else rtol
-    hmax = cfg[L.H_MAX]
-    escape = cfg[L.ESCAPE_NORM]
-    s = b.size
-    N = z.size
-    n_rhs = 0
-    n_probe = 0
-
-    # Live tangent vectors are the leading nonzero ones; dead (collapsed) ones are zero. For the
-    # monodromy all m are the fundamental matrix's columns, live whatever their values.
-    mono = icfg[L.MONODROMY] != 0
+def begin(p, z, n, m, mode, accumulate, acc, mono, f):
+    """The start of a call: the live tangent vectors (the leading nonzero ones; all m for the
+    monodromy), the mode read off the state (``infer_mode``), the saltation of every contact
+    found stuck, and any transition already due (``_settle``). Returns the number live."""
     live = m if mono else 0
     for j in range(0 if mono else m):
         nz = False
@@ -437,187 +384,66 @@ def _loop(A, b, e, P, q, p, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats,
         if not nz:
             break
         live += 1
-
-    z[N - 1] = 0.0
-    start = start_status(z, n, escape)
-    if start != L.OK:
-        return start, t0
     infer_mode(z[:n], p, mode)
-    for i in range(sx.N_CONTACTS):
+    for i in range(N_CONTACTS):
         if mode[i] == sx.STICK:
             live = _project_stuck(i, z, n, m, mode, live, accumulate, acc, mono)
-    live = _settle(p, z, n, m, mode, live, accumulate, acc, f, mono)
-    status = L.OK
-    if live > 0 and not (mono or orthonormalise(z, n, live, acc, accumulate)):
-        status = L.NONFINITE
-    _mode_rhs(p, mode, z, n, m, K[0], J)
-    n_rhs += 1
+    return _settle(p, z, n, m, mode, live, accumulate, acc, f, mono)
 
-    h = cstate[L.C_H]
-    if not h > 0.0:
-        h = cfg[L.H_INIT]
-        if not h > 0.0:
-            h = _mode_starting_step(p, mode, z, K, n, q, rtol, atol, hmax, xw, f)
-            n_probe += 1
-    err_old = cstate[L.C_ERR_OLD] if cstate[L.C_ERR_OLD] > 0.0 else 1e-4
-    h_acc = cstate[L.C_H_ACC]            # the last accepted step in this mode (0: none)
-    err_acc = cstate[L.C_ERR_ACC]
-    t = t0
-    last_nonfinite = False
-    while t < t1 and status == L.OK:
-        if stats[L.N_STEPS] >= icfg[L.MAX_STEPS]:
-            status = L.MAX_STEPS_REACHED
-            break
-        # With every contact stuck the field is linear (y' = v0, v' = 0): DP5 and its dense
-        # output are exact, the holding forces are cubics of t (monotone for beta1, beta2 >= 0;
-        # otherwise the turning test of _stick_event applies as in every mode) and the
-        # sections are crossings of linear functions, all found exactly on a step of any
-        # length; h_max, which exists to resolve sections and stick times, is not applied in
-        # that mode. Stick times are exact in every mode.
-        all_stuck = _n_stuck(mode) == sx.N_CONTACTS
-        if not all_stuck:
-            h = min(h, hmax)
-        final = h >= t1 - t
-        h_try = t1 - t if final else h
-        if h_try < max(cfg[L.H_MIN], _EPS_T * abs(t), _H_TINY) and not final:
-            status = L.NONFINITE if last_nonfinite else L.STEP_UNDERFLOW
-            break
-        n_ctl = n * (1 + live) if tan_err else n
 
-        _mode_step(p, mode, z, h_try, A, b, e, n, m, K, z_new, Z, err, J)
-        n_rhs += s
-        stats[L.N_STEPS] += 1
-
-        finite = True
-        for r in range(n_ctl):
-            if not math.isfinite(z_new[r]):
-                finite = False
-                break
-        en = error_norm(err, z, z_new, n_ctl, rtol, atol, n, rtol_t) if finite else math.inf
-        finite = finite and math.isfinite(en)
-        accepted = finite and en <= 1.0
-        fac = pi_factor(en, err_old, q, accepted) if finite else 0.1
-        if not accepted:
-            last_nonfinite = not finite
-            stats[L.N_REJECTED] += 1
-            h = h_try * fac
-            continue
-        last_nonfinite = False
-        if h_acc > 0.0:
-            fac = min(fac, predictive_factor(en, err_acc, h_try, h_acc, q))
-        h_acc = h_try
-        err_acc = max(en, 1e-2)
-        err_old = max(en, 1e-4)
-
-        # Earliest mode transition inside the accepted step.
-        th = _NO_EVENT
-        for i in range(sx.N_CONTACTS):
-            if mode[i] == sx.STICK:
-                th_c[i] = _stick_event(i, h_try, z, z_new, K, s, P, p, xw)
-            else:
-                th_c[i] = _slip_event(i, float(mode[i]), h_try, z, z_new, K, s, P, p, xw)
-            th = min(th, th_c[i])
-
-        if th <= 1.0:
-            for i in range(sx.N_CONTACTS):
-                hit[i] = th_c[i] == th
-            dense_state(th, h_try, z, z_new, K, s, P, N, z_ev)
-            for i in range(sx.N_CONTACTS):
-                if hit[i] and mode[i] != sx.STICK:
-                    z_ev[sx.velocity_index(i)] = p[sx.V0]
-            dt = th * h_try
-            if sec_k >= 0 and accumulate:
-                # The interpolant restricted to [0, th]: theta' = theta / th rescales P's
-                # column r by th^r; row s + 1 (weight 0) carries the slope at the cut for the
-                # turning test of the sections.
-                for j in range(s + 1):
-                    for r in range(P.shape[1]):
-                        Psub[j, r] = P[j, r] * th ** r
-                sx.rhs(z_ev[:n], p, mode, K[s + 1, :n])
-                _sections(sec_k, sec_c, sec_dir, t, dt, z, z_ev, K, s + 1, Psub, n, poinc, stats)
-            t_next = t1 if (final and th == 1.0) else t + dt
-            for r in range(N):
-                z[r] = z_ev[r]
+@nb.njit(cache=True, _nrt=False)
+def earliest_event(p, mode, h, z0, z1, K, s, P, xw, th_c):
+    """The earliest mode transition in the accepted step z0 -> z1 as theta in (0, 1]
+    (``NO_EVENT`` if none); th_c[i] holds contact i's own."""
+    th = NO_EVENT
+    for i in range(N_CONTACTS):
+        if mode[i] == sx.STICK:
+            th_c[i] = _stick_event(i, h, z0, z1, K, s, P, p, xw)
         else:
-            dt = h_try
-            # the cheap test first: _sections does nothing on a step that cannot cross (most steps)
-            if sec_k >= 0 and accumulate and section_may_cross(sec_k, sec_c, z, z_new, K, s):
-                _sections(sec_k, sec_c, sec_dir, t, h_try, z, z_new, K, s, P, n, poinc, stats)
-            t_next = t1 if final else t + h_try
-            for r in range(N):
-                z[r] = z_new[r]
-                K[0, r] = K[s, r]
-        if accumulate:
-            for i in range(sx.N_CONTACTS):      # the transitions at the cut come after
-                if mode[i] == sx.STICK:
-                    acc[L.ACC_STICK0 + i] += dt
-            acc[L.ACC_TIME] += dt
-        t = t_next
-
-        big = 0.0
-        for r in range(n):
-            big = max(big, abs(z[r]))
-        if big > escape:
-            status = L.ESCAPED
-            break
-        released = False
-        if th <= 1.0:
-            stuck_before = 0                     # bit i: contact i stuck before the transition
-            for i in range(sx.N_CONTACTS):
-                if mode[i] == sx.STICK:
-                    stuck_before |= 1 << i
-            for i in range(sx.N_CONTACTS):
-                if hit[i]:
-                    if mode[i] == sx.STICK:
-                        live = _release(i, p, z, n, m, mode, live, accumulate)
-                    else:
-                        live = _arrive(i, p, z, n, m, mode, live, accumulate, acc, mono)
-            live = _settle(p, z, n, m, mode, live, accumulate, acc, f, mono)
-            for i in range(sx.N_CONTACTS):
-                released = released or ((stuck_before >> i) & 1 == 1 and mode[i] != sx.STICK)
-                if accumulate and (stuck_before >> i) & 1 == 0 and mode[i] == sx.STICK:
-                    stats[L.N_STICK_ONSETS + i] += 1
-            if live > 0 and not (mono or orthonormalise(z, n, live, acc, accumulate)):
-                status = L.NONFINITE
-                break
-            _mode_rhs(p, mode, z, n, m, K[0], J)     # FSAL is broken by the new mode
-            n_rhs += 1
-            h_acc = 0.0                              # and the error's trend with it
-            if all_stuck and _n_stuck(mode) < sx.N_CONTACTS:
-                h_try = min(h_try, hmax)             # released: back under h_max (below)
-        elif live > 0:
-            if not (mono or orthonormalise(z, n, live, acc, accumulate)):
-                status = L.NONFINITE
-                break
-            tangent_rhs(J, z, n, m, K[0])            # J is the Jacobian at z (last stage)
-        h = h_try * fac if not final else max(h, h_try * fac)
-        if released:
-            # The step the stuck mode grew to is no guide to the slip that starts at rest
-            # relative to the belt and accelerates away at up to gamma limit / xi: a fresh
-            # starting step in the new mode (one evaluation) instead of the one to three
-            # rejections that used to follow every release (rejections at rtol 1e-8, 2000 time
-            # units: Fig. 7 4.9 -> 2.4% of the steps, Fig. 17 2.9 -> 1.1%).
-            h = min(h, _mode_starting_step(p, mode, z, K, n, q, rtol, atol, hmax, xw, f))
-            n_probe += 1
-    if accumulate:
-        acc[L.ACC_TRACE] += z[N - 1]
-        for j in range(live, m):
-            acc[L.ACC_LOG0 + j] = -math.inf
-    cstate[L.C_H] = h
-    cstate[L.C_ERR_OLD] = err_old
-    cstate[L.C_H_ACC] = h_acc
-    cstate[L.C_ERR_ACC] = err_acc
-    stats[L.N_RHS] += n_rhs + n_probe    # a starting step's probe evaluates the field alone
-    stats[L.N_JAC] += n_rhs
-    return status, t
+            th_c[i] = _slip_event(i, float(mode[i]), h, z0, z1, K, s, P, p, xw)
+        th = min(th, th_c[i])
+    return th
 
 
-def advance_exact(p, cfg, icfg, z, t0, t1, accumulate, acc, poinc, stats, cstate):
-    """Integrate the extended state z of ``stickslip_exact`` from t0 to t1; returns
-    (status, t reached). The contract of ``driver.advance`` (module docstring): p the parameter
-    vector of ``stickslip`` order, cfg/icfg the settings (``layout``; the method fields and
-    STICK_THRESHOLD are ignored: stick time is the time spent in stick mode), z updated in
-    place, acc/poinc/stats/cstate the accumulators, Poincare buffer, counters and controller
-    state, updated in place."""
-    return _advance(_A, _B, _E, _P, _Q, p, cfg, icfg, z, float(t0), float(t1), bool(accumulate), acc, poinc,
-                    stats, cstate)
+@nb.njit(cache=True, _nrt=False)
+def event_state(p, mode, th, th_c, h, z0, z1, K, s, P, N, z_ev, hit):
+    """The state at the event theta = th on the interpolant (a slipping contact that arrives
+    there at exactly the belt speed), and hit[i]: whether contact i's event is this one."""
+    for i in range(N_CONTACTS):
+        hit[i] = th_c[i] == th
+    dense_state(th, h, z0, z1, K, s, P, N, z_ev)
+    for i in range(N_CONTACTS):
+        if hit[i] and mode[i] != sx.STICK:
+            z_ev[sx.velocity_index(i)] = p[sx.V0]
+
+
+@nb.njit(cache=True, _nrt=False)
+def add_stick_time(mode, dt, acc):
+    """The time each contact spends in stick mode (exact: no threshold)."""
+    for i in range(N_CONTACTS):
+        if mode[i] == sx.STICK:
+            acc[L.ACC_STICK0 + i] += dt
+
+
+@nb.njit(cache=True, _nrt=False)
+def transition(p, z, n, m, mode, hit, live, accumulate, acc, stats, mono, f):
+    """Apply the events hit at z (release or arrival, with their saltation) and whatever is then
+    due (``_settle``); counts stick onsets while accumulating. Returns (live, whether a stuck
+    contact was released)."""
+    stuck_before = 0                     # bit i: contact i stuck before the transition
+    for i in range(N_CONTACTS):
+        if mode[i] == sx.STICK:
+            stuck_before |= 1 << i
+    for i in range(N_CONTACTS):
+        if hit[i]:
+            if mode[i] == sx.STICK:
+                live = _release(i, p, z, n, m, mode, live, accumulate)
+            else:
+                live = _arrive(i, p, z, n, m, mode, live, accumulate, acc, mono)
+    live = _settle(p, z, n, m, mode, live, accumulate, acc, f, mono)
+    released = False
+    for i in range(N_CONTACTS):
+        released = released or ((stuck_before >> i) & 1 == 1 and mode[i] != sx.STICK)
+        if accumulate and (stuck_before >> i) & 1 == 0 and mode[i] == sx.STICK:
+            stats[L.N_STICK_ONSETS + i] += 1
+    return live, released

@@ -14,7 +14,7 @@ the kernels. Python fills and reads them by these names only, so the two sides c
 # Controllers
 CTRL_PI, CTRL_FIXED, CTRL_PAPER = 0, 1, 2
 # Step families
-FAMILY_ERK, FAMILY_ROSENBROCK = 0, 1
+FAMILY_ERK, FAMILY_ROSENBROCK, FAMILY_EXACT = 0, 1, 2
 # Section directions (SECTION_INDEX < 0 disables sections)
 DIR_DOWN, DIR_UP, DIR_BOTH = -1, 1, 0
 

@@ -5,7 +5,7 @@ While a mass sticks, the arctan-smoothed law contracts its velocity at a rate of
 L-stable linearly implicit method takes steps set by the slow motion instead.
 
 The method, in the transformed variables of Hairer & Wanner (1996, Solving ODEs II, IV.7,
-Eqs. 7.25-7.26), with the coefficients packed by ``tableaus.RosenbrockTableau``:
+Eqs. 7.25-7.26), with the coefficients of a ``records.Scheme`` (``tableaus.RosenbrockTableau``):
 
     (I/(h gamma) - T) u_i = F(z + sum_{j<i} a_ij u_j) + sum_{j<i} (c_ij / h) u_j,   i = 1..s,
     z_new = z + sum_i m_i u_i,   err = sum_i (m_i - m_hat_i) u_i  (filtered for ROS34PW2).
@@ -18,7 +18,7 @@ the divergence integral tau' = tr J(x)). Its exact Jacobian is block lower-trian
      [ ...               ],        g = grad tr J(x),
      [g^T,      0, ..., 0]],
 
-and T is one of two matrices, chosen by the tableau (``c[s + 1]``):
+and T is one of two matrices, chosen by the scheme (``exact_jacobian``):
 
 * W-methods (ROS34PW2): the block-diagonal approximation diag(J, ..., J, 0), which drops the
   Hessian coupling and g. A W-method keeps its order with any T (Steihaug & Wolfbrandt 1979;
@@ -67,8 +67,7 @@ def invert(M, n, Minv):
 
     Why the inverse rather than LU factors: a step makes 2 (1 + m) s solves with one matrix, and
     for the n = 2..4 of the systems here a solve by substitution is a chain of dependent
-    multiply-adds (and pivot swaps), where the product Minv x has n independent rows: 37 -> 19
-    ns per solve for n = 4, a tenth of a Rodas5P step."""
+    multiply-adds (and pivot swaps), where the product Minv x has n independent rows."""
     for i in range(n):
         for j in range(n):
             Minv[i, j] = 0.0
@@ -190,8 +189,7 @@ def coupled_solve(n, m, exact, need_div, Minv, tmp, x, hg, g, Hs):
     x[:n] holds w_x: with the exact extended Jacobian each tangent right-hand side gains
     H(v_k) w_x (the matrices of ``second_derivatives``) and tau = h gamma (x_tau + g . w_x);
     with the block-diagonal T the blocks decouple and tau = h gamma x_tau. Inlined into the
-    stage loop: as a call (its ten arguments passed as structs at every stage) it cost 8-12% of
-    a Rodas5P step more."""
+    stage loop, so that its arguments are not passed as structs at every stage."""
     last = x.size - 1
     for k in range(m):
         base = n + k * n
@@ -208,20 +206,20 @@ def coupled_solve(n, m, exact, need_div, Minv, tmp, x, hg, g, Hs):
 
 
 @nb.njit(cache=True, _nrt=False)
-def ros_step(sid, p, z, h, A, b, c, e, n, m, need_div, K, W, z_new, z_tmp, err, J, j_current, Minv, Mw, Hs, counts):
-    """One Rosenbrock(-W) step of size h from z; see the module docstring for the arrays.
-
-    A: (2s + q) x s, rows 0..s-1 the stage coefficients a_ij, rows s..2s-1 the coupling c_ij,
-    rows 2s.. the q dense-output rows H; b: (s,) solution weights m_i; c: (2s + 4,), c[s] =
-    gamma, c[s + 1] = 1 for the exact extended Jacobian (0: block-diagonal W), c[s + 2] = 1
-    to filter the error estimate, c[s + 3 + i] = 1 where stage i's argument (i = s: the
-    solution) is stage i - 1's plus u_{i-1} (``RosenbrockTableau.increments``); e: (s + 1,)
-    error weights."""
+def ros_step(sid, p, z, h, sc, n, m, need_div, K, W, z_new, z_tmp, err, J, j_current, Minv, Mw, Hs, counts):
+    """One Rosenbrock(-W) step of size h from z with the scheme ``sc`` (``records.Scheme``: a in
+    sc.A, c_ij in sc.C, m_i in sc.b, error weights in sc.e); see the module docstring for the
+    arrays."""
+    A = sc.A
+    C = sc.C
+    b = sc.b
+    e = sc.e
+    inc = sc.increments
     s = b.size
     N = z.size
-    gam = c[s]
-    exact = c[s + 1] != 0.0
-    filtered = c[s + 2] != 0.0
+    gam = sc.gamma
+    exact = sc.exact_jacobian
+    filtered = sc.filtered
     hg = h * gam
     inv_h = 1.0 / h
     # The iteration matrix from the Jacobian at z's state: J on entry is stale after a rejected
@@ -252,9 +250,9 @@ def ros_step(sid, p, z, h, A, b, c, e, n, m, need_div, K, W, z_new, z_tmp, err, 
         z_tmp[r] = z[r]        # stage 0's argument, which an incremental stage 1 would build on
     for i in range(s):
         # Stage sums stage-outer, component-inner (contiguous axpys, zero coefficients skipped),
-        # as in ``erk``, and U^-1 diagonal: together 6-8% of a Rodas5P step (2.3 -> 2.15 us, m = 1).
+        # as in ``erk``.
         if i > 0:
-            if c[s + 3 + i] != 0.0:
+            if inc[i] != 0.0:
                 for r in range(N):
                     z_tmp[r] += W[i - 1, r]
             else:
@@ -270,7 +268,7 @@ def ros_step(sid, p, z, h, A, b, c, e, n, m, need_div, K, W, z_new, z_tmp, err, 
         for r in range(N):
             W[i, r] = K[i, r]
         for j in range(i):
-            a = A[s + i, j] * inv_h
+            a = C[i, j] * inv_h
             if a != 0.0:
                 for r in range(N):
                     W[i, r] += a * W[j, r]
@@ -289,7 +287,7 @@ def ros_step(sid, p, z, h, A, b, c, e, n, m, need_div, K, W, z_new, z_tmp, err, 
                     W[i, a] = mean
                     W[i, sa] = mean
         coupled_solve(n, m, exact, need_div, Minv, tmp, W[i], hg, g, Hs)
-    if c[2 * s + 3] != 0.0:
+    if inc[s] != 0.0:
         for r in range(N):
             z_new[r] = z_tmp[r] + W[s - 1, r]
     else:
@@ -323,24 +321,22 @@ def ros_step(sid, p, z, h, A, b, c, e, n, m, need_div, K, W, z_new, z_tmp, err, 
 
 
 @nb.njit(cache=True, _nrt=False)
-def dense_rows(A, s, n, h, z, z_new, W, K):
-    """The rows of a Rosenbrock method's continuous extension (``tableaus.RosenbrockTableau``,
-    q rows H in A[2s:]) after a step, for the state components: K[1] = (z_new - z)/h and
-    K[1 + r] = D_r/h = sum_j H_rj u_j / h (W[j] = u_j), which the tableau's P turns into the
-    interpolant in ``dense.dense_component``. The driver asks for them only where a step may
-    cross the section (``section_may_cross``), the one place the interpolant is read: computed
-    in every step they took a twentieth of a Rodas5P step. K[1..q+1] hold stage derivatives
-    nobody reads after the step; K[0] and K[s] (F(z), F(z_new)) are left alone."""
-    n_dense = A.shape[0] - 2 * s
+def dense_rows(H, s, n, h, z, z_new, W, K):
+    """The rows of a Rosenbrock method's continuous extension (the scheme's H, q x s) after a
+    step, for the state components: K[1] = (z_new - z)/h and K[1 + r] = D_r/h = sum_j H_rj u_j / h
+    (W[j] = u_j), which the scheme's P turns into the interpolant in ``dense.dense_component``.
+    Computed only where a step may cross the section (``section_may_cross``), the one place the
+    interpolant is read. K[1..q+1] hold stage derivatives nobody reads after the step; K[0] and
+    K[s] (F(z), F(z_new)) are left alone."""
+    n_dense = H.shape[0]
     if n_dense == 0:
         return
     inv_h = 1.0 / h
     for q in range(n_dense):
-        row = 2 * s + q
         for r in range(n):
             acc = 0.0
             for j in range(s):
-                acc += A[row, j] * W[j, r]
+                acc += H[q, j] * W[j, r]
             K[2 + q, r] = acc * inv_h
     for r in range(n):
         K[1, r] = (z_new[r] - z[r]) * inv_h

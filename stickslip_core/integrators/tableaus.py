@@ -125,19 +125,16 @@ class RosenbrockTableau:
     (s x s, strictly lower) and ``gamma_matrix`` (s x s, lower, diagonal gamma) are the
     coefficients; ``from_transformed`` builds them from the transformed ones.
 
-    The properties ``A, b, c, e, P`` give the arrays the driver passes to ``ros_step``, in the
-    transformed variables u_i = sum_{j<=i} gamma_ij k_j that save the matrix-vector products
-    (Hairer & Wanner 1996, Eqs. 7.25-7.26):
+    The properties give the kernel's coefficients (``records.Scheme``) in the transformed
+    variables u_i = sum_{j<=i} gamma_ij k_j that save the matrix-vector products (Hairer &
+    Wanner 1996, Eqs. 7.25-7.26):
 
         (I/(h gamma) - T) u_i = f(y0 + sum_{j<i} a_ij u_j) + sum_{j<i} (c_ij / h) u_j,
         y1 = y0 + sum_i m_i u_i,
 
-    a = alpha Gamma^-1, C = diag(1/gamma) - Gamma^-1, m = Gamma^-T b. Packed as
-    ``A`` = [a; C; H] ((2s + q) x s, H the q rows of the continuous extension, none for
-    Hermite), ``b`` = m (s), ``c`` = (stage nodes alpha_i (s), gamma, 1 if the exact Jacobian
-    is needed else 0, 1 if the error estimate is filtered else 0, then the s + 1 flags of
-    ``increments``) (2 s + 4), ``e`` =
-    (m - m_hat (s), 0) (s + 1: the slot of f(y1) as in the explicit tableaus), and ``P``.
+    ``A`` = a = alpha Gamma^-1, ``coupling`` = C = diag(1/gamma) - Gamma^-1, ``b`` = m =
+    Gamma^-T b, ``c`` the stage nodes alpha_i (the Butcher c), ``e`` = (m - m_hat, 0) (s + 1:
+    the slot of f(y1) as in the explicit tableaus), ``dense_rows`` = H and ``P``.
 
     Dense output: with ``dense`` = H (q x s) the continuous extension is (as in Rodas,
     Hairer & Wanner 1996, IV.7; Steinebach 2023)
@@ -186,11 +183,18 @@ class RosenbrockTableau:
 
     @property
     def A(self):
-        gi = self._gamma_inv()
-        a = np.tril(self.alpha @ gi, -1)
-        cm = np.tril(np.diag(1.0 / np.diag(self.gamma_matrix)) - gi, -1)
-        rows = [a, cm] + ([np.asarray(self.dense, dtype=np.float64)] if self.dense is not None else [])
-        return np.vstack(rows)
+        return np.tril(self.alpha @ self._gamma_inv(), -1)
+
+    @property
+    def coupling(self):
+        return np.tril(np.diag(1.0 / np.diag(self.gamma_matrix)) - self._gamma_inv(), -1)
+
+    @property
+    def dense_rows(self):
+        """H (q x s), the continuous extension's rows (none: (0, s), cubic Hermite)."""
+        if self.dense is None:
+            return np.zeros((0, self.stages))
+        return np.asarray(self.dense, dtype=np.float64)
 
     @property
     def b(self):
@@ -198,9 +202,7 @@ class RosenbrockTableau:
 
     @property
     def c(self):
-        return np.concatenate([self.alpha.sum(axis=1), [self.gamma, 0.0 if self.w_method else 1.0,
-                                                        1.0 if self.filtered_error else 0.0],
-                               self.increments])
+        return self.alpha.sum(axis=1)
 
     @property
     def increments(self):
@@ -209,7 +211,7 @@ class RosenbrockTableau:
         last stage's argument plus u_{s-1} (stiffly accurate, m = a_{s-1} + e_{s-1}): Rodas5P's
         stages 7 and 8 (counted from 1) and its solution, each one axpy instead of a sum over the
         previous stages."""
-        a, m = self.A[:self.stages], self.b
+        a, m = self.A, self.b
         rows = list(a[1:]) + [m]
         flags = [0.0]
         for i, row in enumerate(rows, start=1):
