@@ -35,7 +35,8 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import rule_2026_12 as old_rule  # noqa: E402
-from stickslip_core.lyapunov import batch_stderr, exponents_from_run, quantile  # noqa: E402
+from stickslip_core.batches import batch_stderr  # noqa: E402
+from stickslip_core.lyapunov import exponents_from_run, quantile  # noqa: E402
 from stickslip_core.orbit import run_orbit  # noqa: E402
 from stickslip_core.point import at_rest, compute_point  # noqa: E402
 from stickslip_core.regimes import (K_REGULAR, REGIMES, TORUS_DIGITS, TORUS_DIGITS_01, birkhoff_digits,  # noqa: E402

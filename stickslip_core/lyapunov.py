@@ -13,6 +13,11 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy.stats import t as student_t
 
+from .batches import batch_stderr
+from .orbit import run_orbit
+from .settings import Settings
+from .systems import get_system
+
 
 @dataclass
 class Exponents:
@@ -22,20 +27,6 @@ class Exponents:
     history: np.ndarray         # (k, m) running estimates, same column order as values
     kaplan_yorke: float         # nan when it is not determined by the exponents computed
     divergence_mean: float      # nan when not computed (m = 0)
-
-
-def batch_stderr(logs, times, n_batches):
-    """Standard error of sum(logs)/sum(times) from ``n_batches`` equal batches of segments."""
-    k = len(logs) - len(logs) % n_batches
-    if k < n_batches:
-        return np.inf
-    lb = np.add.reduceat(np.asarray(logs[:k], float), np.arange(0, k, k // n_batches))
-    tb = np.add.reduceat(np.asarray(times[:k], float), np.arange(0, k, k // n_batches))
-    with np.errstate(invalid="ignore"):
-        rates = lb / tb
-    if not np.all(np.isfinite(rates)):
-        return np.nan
-    return float(np.std(rates, ddof=1) / np.sqrt(len(rates)))
 
 
 def recent_rate(run, fraction=0.5):
@@ -105,9 +96,6 @@ def lyapunov_spectrum(system, params=None, x0=None, settings=None, m=None):
 
     Example: ``lyapunov_spectrum("lorenz", settings=Settings(transient=100, time=1000))``.
     """
-    from .orbit import run_orbit
-    from .settings import Settings
-    from .systems import get_system
     settings = settings or Settings()
     if m is None:
         m = get_system(system).dim if isinstance(system, str) else system.dim

@@ -24,6 +24,9 @@ from .attractors import basins_dataset
 from .errors import InputError
 from .compare import AGREEMENT
 from .regimes import REGIMES
+from .sections import Section
+from .systems import get_system
+from .trajectory import point_trajectory
 
 DPI = 150
 FORMATS = ("png", "pdf")
@@ -144,8 +147,6 @@ def _is_dot_pair(names, pair):
 
 def _section_of(result):
     """The point's section; an empty ``settings.section`` means the system's default."""
-    from .sections import Section
-    from .systems import get_system
     text = result.settings.get("section") or getattr(get_system(result.system), "default_section", "")
     try:
         return Section.parse(text, list(result.state_names))
@@ -180,7 +181,6 @@ def point_figures(result, outdir, trajectory=None, prefix="", formats=FORMATS, d
     for the time history and phase portraits; by default a window continuing the point's
     orbit from its final state is integrated (``trajectory.point_trajectory``).
     """
-    from .trajectory import point_trajectory
     outdir = Path(outdir)
     traj = trajectory if trajectory is not None else point_trajectory(result)
     figs = {
@@ -484,7 +484,6 @@ def swept_dims(ds):
 def fixed_params(ds, exclude=()):
     """Fixed parameters from the atlas attributes: attributes named after a parameter, a
     ``params``/``fixed_params`` JSON attribute, or ``param_<name>`` attributes."""
-    from .systems import get_system
     try:
         names = get_system(str(ds.attrs.get("system", "stickslip"))).param_names
     except InputError:
@@ -531,7 +530,6 @@ def _atlas_title(ds, what, swept):
 def _section_attr(ds):
     """The section of the atlas's Poincare sets in mathtext (``$\\dot y_1$ = 0 (downward)``),
     from a ``section`` attribute or the ``settings`` JSON attribute; None if not recorded."""
-    from .sections import Section
     text = ds.attrs.get("section")
     if not isinstance(text, str):
         s = ds.attrs.get("settings")
@@ -542,7 +540,6 @@ def _section_attr(ds):
                 s = None
         text = s.get("section") if isinstance(s, dict) else None
     if not text:
-        from .systems import get_system
         try:
             text = get_system(str(ds.attrs.get("system", "stickslip"))).default_section
         except (InputError, AttributeError):

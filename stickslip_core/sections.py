@@ -2,8 +2,8 @@
 
 The crossings themselves are located inside the integration driver on the dense output of
 every accepted step (``integrators.driver``), to the integrator's accuracy, with the time and
-the full state recorded. This module parses and describes sections and gives the one-call
-``poincare_crossings``.
+the full state recorded. This module parses and describes sections; ``orbit.poincare_crossings``
+is the one-call section of a run.
 """
 from dataclasses import dataclass
 
@@ -39,18 +39,3 @@ class Section:
         if d not in _DIRS:
             raise InputError(field_name, f"unknown direction {d!r}", "+, -, both")
         return cls(state_names.index(name), value, _DIRS[d], f"{name}={value:g}:{d}")
-
-
-def poincare_crossings(system, params=None, x0=None, settings=None, section=None):
-    """Crossings of a section after the transient: array (k, 1 + n) of rows (t, x).
-
-    ``section`` overrides ``settings.section``; the integration is ``orbit.run_orbit``.
-    """
-    from .orbit import run_orbit
-    from .settings import Settings
-    settings = settings or Settings()
-    if section is not None:
-        from dataclasses import replace
-        settings = replace(settings, section=section)
-    run = run_orbit(system, params, x0, settings)
-    return run.poincare

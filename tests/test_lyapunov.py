@@ -2,7 +2,8 @@
 import numpy as np
 import pytest
 
-from stickslip_core.lyapunov import batch_stderr, kaplan_yorke, lyapunov_spectrum
+from stickslip_core.batches import batch_stderr
+from stickslip_core.lyapunov import kaplan_yorke, lyapunov_spectrum
 from stickslip_core.point import compute_point
 from stickslip_core.settings import Settings
 

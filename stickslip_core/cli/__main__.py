@@ -1,3 +1,4 @@
+"""``python -m stickslip_core.cli``: the ``stickslip`` console script."""
 import sys
 
 from . import main

@@ -6,17 +6,19 @@ function passed as an argument, or a jitclass, would make numba miss its on-disk
 every new process, so the selection is a branch on a compile-time table instead.
 Adding a system means adding one branch to each of rhs, jac and hess_vec here (and to
 rhs_jac or hessian where the system has a cheaper way than the generic one) and one registry
-entry. An id without a branch gives a NaN field, which every integrator stops on (status
-nonfinite); ``systems.get_system`` refuses unknown names before that.
+entry, and its id in ``IDS``. ``integrators.records.problem`` refuses an id not in ``IDS``
+(``systems.get_system`` refuses unknown names before that); a kernel reached with one anyway
+gives a NaN field, which every integrator stops on (status nonfinite).
 """
 import numba as nb
 
 from . import bautin, bistable, harmonic, hyperrossler, lorenz, lure, stickslip, torus
 
 STICKSLIP, LORENZ, HYPERROSSLER = 0, 1, 2
-STICKSLIP_EXACT = 3  # event-driven: its own kernel (integrators.exact), no branch below
+STICKSLIP_EXACT = 3  # event-driven: its mode fields are the hooks of integrators.exact
 HARMONIC = 4  # 3 is the exact stick-slip model, which has its own kernel
 LURE, BAUTIN, BISTABLE, TORUS = 5, 6, 7, 8
+IDS = (STICKSLIP, LORENZ, HYPERROSSLER, STICKSLIP_EXACT, HARMONIC, LURE, BAUTIN, BISTABLE, TORUS)
 NAN = float("nan")
 
 
