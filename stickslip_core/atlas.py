@@ -37,9 +37,10 @@ import numpy as np
 
 from . import __version__
 from .errors import InputError
+from .integrators import layout as L
 from .regimes import CODE as REGIME_CODE, REGIMES
 
-STATUS = ("ok", "escaped", "max_steps", "step_underflow", "nonfinite", "max_wall", "error")
+STATUS = L.STATUS_NAMES         # a point's status, stored as its index (integrators.layout)
 STATUS_CODE = {s: i for i, s in enumerate(STATUS)}
 TIMING_VARIABLES = ("wall_s",)
 # Attributes that depend on how and when an atlas was made, not on the scene: left out when

@@ -48,7 +48,6 @@ class OrbitRun:
     stopped_early: str = ""
 
 
-WALL = -1              # run_orbit's own code: the wall-clock limit was reached
 # The averaging time's stroboscopic samples (the Birkhoff test of regimes) are SAMPLE_DT apart:
 # on a torus a sampling at any fixed step is a rotation, and 2 is a few samples per slip cycle
 # of the paper's families.
@@ -266,7 +265,7 @@ def run_orbit(system, params=None, x0=None, settings=None, stop=None, periodic=N
             if code != L.OK or t_next == t1:
                 return code, t
             if piece < np.inf and _time.perf_counter() - t_start > settings.max_wall:
-                return WALL, t
+                return L.MAX_WALL, t
 
     if settings.transient > 0:
         code, t = run_to(0.0, settings.transient, False)
@@ -285,7 +284,7 @@ def run_orbit(system, params=None, x0=None, settings=None, stop=None, periodic=N
         trace += acc[L.ACC_TRACE]
         k += 1
         if code == L.OK and settings.max_wall > 0 and _time.perf_counter() - t_start > settings.max_wall:
-            code = WALL
+            code = L.MAX_WALL
         if code != L.OK:
             break
         if settings.stop_when_periodic and periodic is not None and stats[L.N_STORED] >= 8:
@@ -313,9 +312,10 @@ def run_orbit(system, params=None, x0=None, settings=None, stop=None, periodic=N
                 run.stopped_early = f"regime decided at t={t:.6g}"
                 break
     run.wall_s = _time.perf_counter() - t_start
-    if code == WALL:
-        run.status, run.message = "max_wall", (f"wall-clock limit {settings.max_wall:g} s reached at t={t:.6g}"
-                                               + (" (in the transient)" if t < settings.transient else ""))
+    if code == L.MAX_WALL:
+        run.status = L.STATUS_NAMES[code]
+        run.message = (f"wall-clock limit {settings.max_wall:g} s reached at t={t:.6g}"
+                       + (" (in the transient)" if t < settings.transient else ""))
     elif run.status == "ok":
         run.status = L.STATUS_NAMES[code]
         if code != L.OK and not run.message:

@@ -32,6 +32,9 @@ N_STATS = N_STICK_ONSETS + MAX_CONTACTS
 # Accumulators over the averaging time, acc[...] (only while accumulating)
 (ACC_TIME, ACC_TRACE, ACC_STICK0, ACC_STICK1, ACC_LOG0) = range(5)
 
-# Status codes returned by every kernel
-OK, ESCAPED, MAX_STEPS_REACHED, STEP_UNDERFLOW, NONFINITE = range(5)
-STATUS_NAMES = ("ok", "escaped", "max_steps", "step_underflow", "nonfinite")
+# Status of a point's computation, the one table of codes and names: OK..NONFINITE are returned
+# by every kernel; MAX_WALL (run_orbit's wall-clock limit) and ERROR (an exception in the point)
+# are set in Python. Atlases store the code (int8, CF flags named by STATUS_NAMES): a status is
+# only ever appended, so stored codes keep their meaning.
+STATUS_NAMES = ("ok", "escaped", "max_steps", "step_underflow", "nonfinite", "max_wall", "error")
+(OK, ESCAPED, MAX_STEPS_REACHED, STEP_UNDERFLOW, NONFINITE, MAX_WALL, ERROR) = range(len(STATUS_NAMES))
