@@ -37,6 +37,7 @@ import numpy as np
 
 from . import __version__
 from .errors import InputError
+from .formatting import format_bytes, format_seconds
 from .integrators import layout as L
 from .regimes import CODE as REGIME_CODE, REGIMES
 
@@ -505,22 +506,6 @@ def point_cost(settings, dim):
     steps = min(t_min / st.h_max, float(st.max_steps))
     return {"cpu_s_min": steps * STEP_SECONDS_FLOOR * (1 + st.exponents),
             "memory_bytes": st.max_poincare * (1 + dim) * 8}
-
-
-def format_bytes(n):
-    n = float(n)
-    for unit in ("B", "kB", "MB", "GB", "TB", "PB"):
-        if n < 1000 or unit == "PB":
-            return f"{n:.3g} {unit}"
-        n /= 1000
-
-
-def format_seconds(s):
-    if s < 60:
-        return f"{s:.2g} s"
-    if s < 3600 * 48:
-        return f"{s / 3600:.3g} CPU-hours"
-    return f"{s / 86400:.3g} CPU-days"
 
 
 def _free_bytes(directory):

@@ -217,7 +217,7 @@ def _spec(values, stderr=None):
 
 
 def _params_text(p):
-    from .render import _fmt
+    from .formatting import format_number as _fmt
     return ", ".join(f"{k}={_fmt(v)}" for k, v in p.items())
 
 
@@ -357,7 +357,7 @@ def write_table(outcomes, path, settings, total_s, header=""):
 
 
 def _fmt_num(v):
-    from .render import _fmt
+    from .formatting import format_number as _fmt
     return _fmt(v)
 
 

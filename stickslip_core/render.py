@@ -23,6 +23,7 @@ from .atlas import model_name
 from .attractors import basins_dataset
 from .errors import InputError
 from .compare import AGREEMENT
+from .formatting import format_number
 from .regimes import REGIMES
 
 DPI = 150
@@ -55,16 +56,9 @@ def tex(name):
     return f"${_symbol(str(name))}$"
 
 
-def _fmt(v):
-    v = float(v)
-    if math.isfinite(v) and v == int(v) and abs(v) < 1e5:
-        return str(int(v))
-    return f"{v:.4g}"
-
-
 def _param_text(params, exclude=(), width=95):
     """``$\\gamma$=3, $\\beta$=1, ...`` wrapped into lines of about ``width`` characters."""
-    items = [f"{tex(k)}={_fmt(v)}" for k, v in params.items() if k not in exclude]
+    items = [f"{tex(k)}={format_number(v)}" for k, v in params.items() if k not in exclude]
     lines, line, n = [], [], 0
     for item in items:
         visible = len(re.sub(r"[${}\\]|dot |varepsilon|alpha|beta|gamma|xi|sigma", "x", item))
@@ -157,7 +151,7 @@ def _section_text(section, names):
     if section is None:
         return "section"
     arrow = {-1: "downward", 1: "upward", 0: "both directions"}[section.direction]
-    return f"{tex(names[section.index])} = {_fmt(section.value)} ({arrow})"
+    return f"{tex(names[section.index])} = {format_number(section.value)} ({arrow})"
 
 
 def _point_title(result, what):
@@ -369,8 +363,8 @@ def make_point_summary(result, traj, other=None, title=None):
                     break
             _draw_phase(axd[f"p{k}"], result, traj, i, j, points_from=src)
     _trajectory_note(axd["t0"], traj)
-    axd["t0"].set_title(f"time history, $t$ = {_fmt(traj.t[0])}..{_fmt(traj.t[-1])}" if len(traj.t) else
-                        "time history", fontsize=9)
+    axd["t0"].set_title(f"time history, $t$ = {format_number(traj.t[0])}..{format_number(traj.t[-1])}"
+                        if len(traj.t) else "time history", fontsize=9)
     # Each map goes under the phase portrait of the same plane.
     slots = {tuple(p): k for k, p in enumerate(pairs)}
     used = set()

@@ -53,6 +53,7 @@ import numpy as np
 
 from .atlas import STATUS, STATUS_CODE, Layout, check_chunk_resources, write_chunk
 from .errors import InputError
+from .formatting import format_duration
 from .regimes import CODE as REGIME_CODE
 
 # Environment variables through which launchers state the world size they started.
@@ -336,15 +337,6 @@ def _draws(schedule, counter, rank, size, n_units):
 
 # --------------------------------------------------------------------------- progress
 
-def _fmt_time(s):
-    if not np.isfinite(s):
-        return "--"
-    s = int(round(s))
-    h, r = divmod(s, 3600)
-    m, s = divmod(r, 60)
-    return f"{h}h{m:02d}m" if h else (f"{m}m{s:02d}s" if m else f"{s}s")
-
-
 def launcher_has_tty():
     """Under mpiexec a rank's stderr is a pipe to the launcher, which forwards it: look whether the
     launcher's own stderr is a terminal (Linux /proc; False where that cannot be told)."""
@@ -401,11 +393,11 @@ class Progress:
             width = 30
             fill = int(width * done / self.total) if self.total else width
             self.stream.write(f"\r{self.label} [{'#' * fill}{'.' * (width - fill)}] {done}/{self.total} "
-                              f"{pct:3.0f}% {rate:.3g} pt/s ETA {_fmt_time(eta)}  ")
+                              f"{pct:3.0f}% {rate:.3g} pt/s ETA {format_duration(eta)}  ")
         else:
             stamp = time.strftime("%Y-%m-%dT%H:%M:%S")
             self.stream.write(f"{stamp} {self.label}: {done}/{self.total} points ({pct:.0f}%), {rate:.3g} pt/s, "
-                              f"elapsed {_fmt_time(el)}, ETA {_fmt_time(eta)}\n")
+                              f"elapsed {format_duration(el)}, ETA {format_duration(eta)}\n")
         self.stream.flush()
 
     def close(self):

@@ -1,0 +1,44 @@
+"""Numbers as the package prints them: sizes, CPU times, wall-clock durations, plain values.
+
+One place for each, so that a message, a progress line and a figure label that show the same
+kind of number show it alike.
+"""
+import math
+
+
+def format_bytes(n):
+    """A size in decimal units, three significant digits: ``1.64 PB``, ``400 kB``, ``0 B``."""
+    n = float(n)
+    for unit in ("B", "kB", "MB", "GB", "TB", "PB"):
+        if n < 1000 or unit == "PB":
+            return f"{n:.3g} {unit}"
+        n /= 1000
+
+
+def format_seconds(s):
+    """A CPU time: seconds below a minute, CPU-hours up to two days, CPU-days beyond."""
+    if s < 60:
+        return f"{s:.2g} s"
+    if s < 3600 * 48:
+        return f"{s / 3600:.3g} CPU-hours"
+    return f"{s / 86400:.3g} CPU-days"
+
+
+def format_duration(s):
+    """A wall-clock duration rounded to the second, for progress lines: ``1h02m``, ``3m05s``,
+    ``7s``; ``--`` when not finite (an ETA before the first point)."""
+    if not math.isfinite(s):
+        return "--"
+    s = int(round(s))
+    h, r = divmod(s, 3600)
+    m, s = divmod(r, 60)
+    return f"{h}h{m:02d}m" if h else (f"{m}m{s:02d}s" if m else f"{s}s")
+
+
+def format_number(v):
+    """A parameter or coordinate value for labels and tables: an integer as such (below 1e5),
+    anything else to four significant digits."""
+    v = float(v)
+    if math.isfinite(v) and v == int(v) and abs(v) < 1e5:
+        return str(int(v))
+    return f"{v:.4g}"
