@@ -34,7 +34,7 @@ OUT = ROOT / "benchmarks" / "out"
 BIN = Path(sys.executable).parent
 sys.path.insert(0, str(ROOT))
 
-from stickslip_core.atlas import Layout, differences, write_chunk  # noqa: E402
+from stickslip_core.atlas import Catalogue, differences, write_chunk  # noqa: E402
 from stickslip_core.scene import Scene  # noqa: E402
 
 FIG28 = dict(beta=21.0, v0=0.2, alpha0=0.0045, alpha1=0.01, alpha2=0.19, beta1=0.12, beta2=0.2, xi1=0.1, eps=100.0)
@@ -171,17 +171,17 @@ print(base, status("VmHWM:"), time.perf_counter() - t)
 
 
 def synthetic_chunks(scene, n, prefix):
-    layout = Layout(scene)
+    catalogue = Catalogue(scene)
     rng = np.random.default_rng(1)
     paths = []
     for k in range(n):
         chunk = scene.chunk(k, n)
         recs = []
         for _ in chunk.points:
-            r = layout.error_record(scene.x0, 0.0, "synthetic")
+            r = catalogue.error_record(scene.x0, 0.0, "synthetic")
             r.update(status=0, message="", lambda_max=rng.standard_normal(), lambda_max_stderr=0.01,
-                     stick_fraction=rng.random(2), x_final=rng.random(4), n_crossings=layout.n_cross,
-                     poincare=rng.random((layout.n_cross, layout.n)), poincare_t=rng.random(layout.n_cross))
+                     stick_fraction=rng.random(2), x_final=rng.random(4), n_crossings=catalogue.n_cross,
+                     poincare=rng.random((catalogue.n_cross, catalogue.n)), poincare_t=rng.random(catalogue.n_cross))
             recs.append(r)
         paths.append(write_chunk(OUT / f"{prefix}{k}of{n}.nc", scene, chunk, recs))
     return paths

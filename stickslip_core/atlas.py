@@ -11,7 +11,7 @@ network file system, a stray write) is refused by name instead of spoiling an at
 here takes HDF5 file locks for correctness: on file systems that refuse them (NFS, Lustre)
 set ``HDF5_USE_FILE_LOCKING=FALSE`` (docs/reliability.md).
 
-* ``Layout(scene)`` -- the variables a scene stores (``VARIABLES``; the names that rendering
+* ``Catalogue(scene)`` -- the variables a scene stores (``variables``; the names that rendering
   and the workflow rely on), with their extra dimensions (``exponent``, ``mass``, ``crossing``,
   ``state``), units and long names; it turns a ``point.PointResult`` into a record.
 * ``write_chunk`` -- one chunk's records along a ``point`` dimension, with every point's full
@@ -115,7 +115,7 @@ def _variables(m, M, n_mass, n_cross):
     return tuple(v)
 
 
-class Layout:
+class Catalogue:
     """What a scene stores, and how a point's result becomes a record of it."""
 
     def __init__(self, scene):
@@ -383,37 +383,37 @@ def _var_attrs(var):
     return a
 
 
-def _extra_coords(f, layout, names):
+def _extra_coords(f, catalogue, names):
     """Coordinate variables of the extra dimensions in use."""
-    f.dimensions.update({d: layout.extra_sizes[d] for d in names})
+    f.dimensions.update({d: catalogue.extra_sizes[d] for d in names})
     if "state" in names:
-        v = _create(f, "state", ("state",), "str", data=np.array(layout.state_names, dtype=object))
+        v = _create(f, "state", ("state",), "str", data=np.array(catalogue.state_names, dtype=object))
         v.attrs.update(long_name="state component", units="1")
     if "multiplier" in names:
-        v = _create(f, "multiplier", ("multiplier",), "i4", data=np.arange(1, layout.n, dtype=np.int32))
+        v = _create(f, "multiplier", ("multiplier",), "i4", data=np.arange(1, catalogue.n, dtype=np.int32))
         v.attrs.update(long_name="nontrivial Floquet multiplier number (1: largest modulus)", units="1")
     if "exponent" in names:
-        v = _create(f, "exponent", ("exponent",), "i4", data=np.arange(1, layout.M + 1, dtype=np.int32))
+        v = _create(f, "exponent", ("exponent",), "i4", data=np.arange(1, catalogue.M + 1, dtype=np.int32))
         v.attrs.update(long_name="exponent number (1: largest)", units="1")
     if "mass" in names:
-        v = _create(f, "mass", ("mass",), "i4", data=np.arange(1, layout.n_mass + 1, dtype=np.int32))
+        v = _create(f, "mass", ("mass",), "i4", data=np.arange(1, catalogue.n_mass + 1, dtype=np.int32))
         v.attrs.update(long_name="mass (friction contact) number", units="1")
     if "crossing" in names:
-        v = _create(f, "crossing", ("crossing",), "i4", data=np.arange(layout.n_cross, dtype=np.int32))
+        v = _create(f, "crossing", ("crossing",), "i4", data=np.arange(catalogue.n_cross, dtype=np.int32))
         v.attrs.update(long_name="section crossing number after the transient", units="1")
 
 
-def _used_extra(layout):
+def _used_extra(catalogue):
     dims = ("state", "multiplier", "exponent", "mass", "crossing")
-    return [d for d in dims if any(d in v.extra for v in layout.variables)]
+    return [d for d in dims if any(d in v.extra for v in catalogue.variables)]
 
 
-def _stack(layout, records):
+def _stack(catalogue, records):
     """Records -> dict name -> array with leading point dimension (Poincare rows padded)."""
     k = len(records)
     out = {}
-    for v in layout.variables:
-        shp = (k,) + layout.shape_of(v)
+    for v in catalogue.variables:
+        shp = (k,) + catalogue.shape_of(v)
         if v.dtype == "str":
             out[v.name] = np.array([r[v.name] for r in records], dtype=object).reshape(shp)
             continue
@@ -459,15 +459,15 @@ def memory_limit_bytes():
     return min(limits) if limits else None
 
 
-def bytes_per_point(layout, compressible=True):
+def bytes_per_point(catalogue, compressible=True):
     """Bytes one grid point takes in the atlas's (and a chunk's) variables, uncompressed; without
     ``compressible`` only the variables written uncompressed (all but the Poincare sets)."""
     total = 0
-    for v in layout.variables:
+    for v in catalogue.variables:
         if not compressible and v.name in ("poincare", "poincare_t"):
             continue
         item = STRING_BYTES if v.dtype == "str" else np.dtype(v.dtype).itemsize
-        total += item * int(np.prod(layout.shape_of(v), dtype=np.int64))
+        total += item * int(np.prod(catalogue.shape_of(v), dtype=np.int64))
     return total
 
 
@@ -479,18 +479,18 @@ def estimate(scene, n_chunks=1):
     padded size); ``merge_memory_bytes`` (the grid's owner index and one chunk); ``cpu_s_min``, a
     lower bound on the CPU time, ``n_points`` x ``point_cost``. Points of the stick-slip family
     at eps = 1e3 take 1e2..1e4 times longer (steps of 1e-5..1e-8 while a mass sticks)."""
-    layout = Layout(scene)
+    catalogue = Catalogue(scene)
     n_points = 1
     for size in scene.shape:
         n_points *= int(size)               # Python integers: no overflow for absurd grids
-    per_point = bytes_per_point(layout)
+    per_point = bytes_per_point(catalogue)
     per_unit = n_points // max(1, scene.n_units)
     units_per_chunk = -(-scene.n_units // max(1, int(n_chunks)))
     cpu_s = n_points * point_cost(scene.settings, scene.system.dim)["cpu_s_min"]
     return {"n_points": n_points, "bytes_per_point": per_point, "atlas_bytes": n_points * per_point,
             "chunk_points": units_per_chunk * per_unit,
             "chunk_memory_bytes": CHUNK_MEMORY_FACTOR * units_per_chunk * per_unit * per_point,
-            "chunk_file_bytes_min": units_per_chunk * per_unit * bytes_per_point(layout, compressible=False),
+            "chunk_file_bytes_min": units_per_chunk * per_unit * bytes_per_point(catalogue, compressible=False),
             "merge_memory_bytes": 4 * n_points + CHUNK_MEMORY_FACTOR * units_per_chunk * per_unit * per_point,
             "cpu_s_min": cpu_s}
 
@@ -544,7 +544,7 @@ def check_chunk_resources(scene, k, n, out, memory=None, free=None):
                          f"a point) but this node has {format_bytes(memory)}",
                          f"more chunks (--chunk K/N with N >= {smallest}), or a smaller settings.max_poincare")
     free = _free_bytes(Path(out).parent) if free is None else free
-    need_disk = points * bytes_per_point(Layout(scene), compressible=False)
+    need_disk = points * bytes_per_point(Catalogue(scene), compressible=False)
     if free is not None and need_disk > free:
         raise InputError("--out", f"chunk {k}/{n} ({cost}) needs at least {format_bytes(need_disk)} on disk, "
                          f"{format_bytes(free)} are free at {str(Path(out).parent)!r}",
@@ -687,11 +687,11 @@ def write_chunk(path, scene, chunk, records, meta=None):
     ``path`` as it was."""
     import h5netcdf
     from .scene import CHUNK_FORMAT, content_key
-    layout = Layout(scene)
+    catalogue = Catalogue(scene)
     points = chunk.points
     if len(records) != len(points):
         raise ValueError(f"{len(records)} records for {len(points)} points")
-    data = _stack(layout, records)
+    data = _stack(catalogue, records)
     path = Path(path)
     remove_stale_tmp(path)
     tmp = _tmp_name(path)
@@ -708,7 +708,7 @@ def write_chunk(path, scene, chunk, records, meta=None):
                 f.attrs[k] = v
             names = scene.system.param_names
             f.dimensions = {"point": len(points), "param": len(names)}
-            _extra_coords(f, layout, _used_extra(layout))
+            _extra_coords(f, catalogue, _used_extra(catalogue))
             v = _create(f, "param", ("param",), "str", data=np.array(names, dtype=object))
             v.attrs.update(long_name="system parameter", units="1")
             v = _create(f, "params", ("point", "param"), "f8",
@@ -717,16 +717,16 @@ def write_chunk(path, scene, chunk, records, meta=None):
             v.attrs.update(long_name="full parameter vector of the point", units="1")
             v = _create(f, "branch", ("point",), "str", data=np.array([p.branch for p in points], dtype=object))
             v.attrs.update(long_name="continuation branch (up, down; empty in mode fixed)", units="1")
-            for var in layout.variables:
+            for var in catalogue.variables:
                 dims = ("point",) + var.extra
                 big = var.name in ("poincare", "poincare_t")
-                chunks = _chunk_shape((len(points),) + layout.shape_of(var), layout.shape_of(var)) if big else None
+                chunks = _chunk_shape((len(points),) + catalogue.shape_of(var), catalogue.shape_of(var)) if big else None
                 v = _create(f, var.name, dims, var.dtype, data=data[var.name], chunks=chunks, compress=big)
                 v.attrs.update(_var_attrs(var))
             # the checksum, of the values as stored, written last: a file without it is incomplete
             digests = {"params": _var_digest("params", f.variables["params"][...]),
                        "branch": _var_digest("branch", f.variables["branch"][...])}
-            for var in layout.variables:
+            for var in catalogue.variables:
                 stored = data[var.name] if var.dtype == "str" else np.asarray(data[var.name], dtype=var.dtype)
                 digests[var.name] = _var_digest(var.name, stored)
             f.attrs["content_variables"] = " ".join(digests)
@@ -856,7 +856,7 @@ def _boxes(idx):
     return joined
 
 
-def _merge_one(path, attrs, scene, layout, grid_shape, owner, ci, paths, targets):
+def _merge_one(path, attrs, scene, catalogue, grid_shape, owner, ci, paths, targets):
     """Place one chunk's points into the atlas variables ``targets`` (boxes of the grid), marking
     them in ``owner``; verify its content checksum on the values read. Returns (points, boxes)."""
     import h5netcdf
@@ -892,16 +892,16 @@ def _merge_one(path, attrs, scene, layout, grid_shape, owner, ci, paths, targets
                             np.array_equal(np.ravel_multi_index(local, shape), np.arange(len(rows))))
                 boxes.append((tuple(slice(int(a), int(b)) for a, b in zip(lo, hi)), shape,
                               slice(int(rows[0]), int(rows[-1]) + 1) if in_order else rows, local, in_order))
-        for var in layout.variables:
+        for var in catalogue.variables:
             values = cf.variables[var.name][...]
             digests[var.name] = _var_digest(var.name, values)
             if var.dtype == "str":
                 values = _decode(values)
             for where, shape, rows, local, in_order in boxes:
                 if in_order:
-                    block = values[rows].reshape(shape + layout.shape_of(var))
+                    block = values[rows].reshape(shape + catalogue.shape_of(var))
                 else:
-                    block = np.empty(shape + layout.shape_of(var), dtype=values.dtype)
+                    block = np.empty(shape + catalogue.shape_of(var), dtype=values.dtype)
                     block[local] = values[rows]
                 targets[var.name][where] = block
             del values
@@ -925,9 +925,9 @@ def _check_merge_resources(scene, paths, out):
                          f"{format_bytes(sum(sizes))}), {format_bytes(free)} are free at {str(Path(out).parent)!r}",
                          "a file system with room for the atlas")
     memory = memory_limit_bytes()
-    layout = Layout(scene)
+    catalogue = Catalogue(scene)
     largest = max((STRING_BYTES if v.dtype == "str" else np.dtype(v.dtype).itemsize)
-                  * int(np.prod(layout.shape_of(v), dtype=np.int64)) for v in layout.variables)
+                  * int(np.prod(catalogue.shape_of(v), dtype=np.int64)) for v in catalogue.variables)
     n_points = estimate(scene)["n_points"]
     need = 4 * n_points + largest * -(-n_points // max(1, len(paths)))     # a lower bound
     if memory is not None and need > memory:
@@ -953,7 +953,7 @@ def merge_chunks(paths, out, scene=None, log=None):
         if "scene" not in attrs0:
             raise InputError("CHUNK", f"{str(paths[0])!r} holds no scene", "chunk files of stickslip sweep")
         scene = Scene.from_text(attrs0["scene"])
-    layout = Layout(scene)
+    catalogue = Catalogue(scene)
     grid_shape = scene.shape
     _check_merge_resources(scene, paths, out)
     owner = np.full(grid_shape, -1, dtype=np.int32)     # chunk number of each grid point
@@ -973,11 +973,11 @@ def merge_chunks(paths, out, scene=None, log=None):
                 v = _create(f, a.name, (a.name,), "f8", data=np.asarray(a.values))
                 v.attrs.update(long_name=f"swept {'initial state' if a.kind == 'state' else 'parameter'} {a.name}",
                                units="1")
-            _extra_coords(f, layout, _used_extra(layout))
+            _extra_coords(f, catalogue, _used_extra(catalogue))
             targets = {}
-            for var in layout.variables:
+            for var in catalogue.variables:
                 big = var.name in ("poincare", "poincare_t")
-                chunks = _chunk_shape(grid_shape + layout.shape_of(var), layout.shape_of(var)) if big else None
+                chunks = _chunk_shape(grid_shape + catalogue.shape_of(var), catalogue.shape_of(var)) if big else None
                 v = _create(f, var.name, scene.dims + var.extra, var.dtype, chunks=chunks, compress=big)
                 v.attrs.update(_var_attrs(var))
                 targets[var.name] = v
@@ -990,7 +990,7 @@ def merge_chunks(paths, out, scene=None, log=None):
                 mpi_sizes.append(int(attrs.get("mpi_size", 0)))
                 keys.append(str(attrs.get("chunk_key", "")))
                 try:
-                    n_merged, n_boxes = _merge_one(path, attrs, scene, layout, grid_shape, owner, ci, paths, targets)
+                    n_merged, n_boxes = _merge_one(path, attrs, scene, catalogue, grid_shape, owner, ci, paths, targets)
                 except (InputError, MemoryError):
                     raise
                 except HDF5_READ_ERRORS as exc:

@@ -51,7 +51,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .atlas import STATUS, STATUS_CODE, Layout, check_chunk_resources, write_chunk
+from .atlas import STATUS, STATUS_CODE, Catalogue, check_chunk_resources, write_chunk
 from .errors import InputError
 from .formatting import format_duration
 from .regimes import CODE as REGIME_CODE
@@ -409,7 +409,7 @@ class Progress:
 
 # --------------------------------------------------------------------------- computing
 
-def compute_unit(scene, layout, unit, compute=None, on_point=None):
+def compute_unit(scene, catalogue, unit, compute=None, on_point=None):
     """Records of one unit's points, in order. Mode follow: each point starts from the previous
     point's final state; after a point that did not end with status ok (or with a non-finite
     state) the line restarts from the scene's x0, and that point's message says so. A Python
@@ -426,9 +426,9 @@ def compute_unit(scene, layout, unit, compute=None, on_point=None):
         t = time.perf_counter()
         try:
             res = compute(scene.system, p.params, x, scene.settings)
-            rec = layout.record(res, x, time.perf_counter() - t)
+            rec = catalogue.record(res, x, time.perf_counter() - t)
         except Exception as exc:        # a failing point never takes the sweep down
-            rec = layout.error_record(x, time.perf_counter() - t, f"{type(exc).__name__}: {exc}")
+            rec = catalogue.error_record(x, time.perf_counter() - t, f"{type(exc).__name__}: {exc}")
         bad = _nan_outputs(rec) if rec["status"] == STATUS_CODE["ok"] else ""
         if bad:                         # an "ok" that carries NaN is a failure, said so, never a value
             rec["status"], rec["regime"] = STATUS_CODE["nonfinite"], REGIME_CODE["failed"]
@@ -516,7 +516,7 @@ def run_chunk(scene, k, n, out, comm=None, schedule="counter", progress="auto", 
             raise SystemExit(2)
         raise InputError(*refusal)
     chunk = scene.chunk(k, n)
-    layout = Layout(scene)
+    catalogue = Catalogue(scene)
     counter = SharedCounter(comm) if comm.size > 1 else LocalCounter()
     watchdog = PeerWatchdog(comm, comm.node_peers()).start() if comm.size > 1 else None
     stream = stream or sys.stderr
@@ -536,7 +536,7 @@ def run_chunk(scene, k, n, out, comm=None, schedule="counter", progress="auto", 
     try:
         for u in _draws(schedule, counter, comm.rank, comm.size, len(chunk.units)):
             t = time.perf_counter()
-            mine[u] = compute_unit(scene, layout, chunk.units[u], compute, on_point)
+            mine[u] = compute_unit(scene, catalogue, chunk.units[u], compute, on_point)
             compute_s += time.perf_counter() - t
         t_done = time.perf_counter()
         cpu_s = time.process_time() - cpu0

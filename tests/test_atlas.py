@@ -12,8 +12,8 @@ import pytest
 import xarray as xr
 
 from stickslip_core import __version__, open_atlas
-from stickslip_core.atlas import (STATUS, Layout, differences, format_summary, merge_chunks, poincare_points, summary,
-                                  write_chunk)
+from stickslip_core.atlas import (STATUS, Catalogue, differences, format_summary, merge_chunks, poincare_points,
+                                  summary, write_chunk)
 from stickslip_core.cli import main
 from stickslip_core.errors import InputError
 from stickslip_core.point import compute_point
@@ -204,16 +204,16 @@ def test_a_chunk_shared_by_two_scenes_fits_both(tmp_path):
 
 def _synthetic_chunks(scene, tmp, n):
     """Chunk files with random Poincare data (incompressible), no integration."""
-    layout = Layout(scene)
+    catalogue = Catalogue(scene)
     rng = np.random.default_rng(5)
     paths = []
     for k in range(n):
         chunk = scene.chunk(k, n)
         recs = []
         for _ in chunk.points:
-            r = layout.error_record(scene.x0, 0.0, "synthetic")
-            r["poincare"] = rng.random((layout.n_cross, layout.n))
-            r["poincare_t"] = rng.random(layout.n_cross)
+            r = catalogue.error_record(scene.x0, 0.0, "synthetic")
+            r["poincare"] = rng.random((catalogue.n_cross, catalogue.n))
+            r["poincare_t"] = rng.random(catalogue.n_cross)
             recs.append(r)
         paths.append(write_chunk(tmp / f"s{k}of{n}.nc", scene, chunk, recs))
     return paths
