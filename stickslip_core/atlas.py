@@ -30,20 +30,19 @@ import io
 import json
 import os
 import socket
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from . import __version__
+from .catalogue import STATUS, STATUS_CODE, TIMING_VARIABLES, Catalogue, Var  # noqa: F401 (re-exported)
+from .cost import (CHUNK_MEMORY_FACTOR, STEP_SECONDS_FLOOR, STRING_BYTES, bytes_per_point,  # noqa: F401
+                   check_chunk_resources, check_merge_resources, estimate, memory_limit_bytes, point_cost)
 from .errors import InputError
-from .formatting import format_bytes, format_seconds
-from .integrators import layout as L
-from .regimes import CODE as REGIME_CODE, REGIMES
+from .formatting import format_bytes, format_seconds  # noqa: F401 (re-exported)
+from .regimes import REGIMES
+from .scene import CHUNK_FORMAT, Scene, content_key
 
-STATUS = L.STATUS_NAMES         # a point's status, stored as its index (integrators.layout)
-STATUS_CODE = {s: i for i, s in enumerate(STATUS)}
-TIMING_VARIABLES = ("wall_s",)
 # Attributes that depend on how and when an atlas was made, not on the scene: left out when
 # atlases are compared for identity.
 VOLATILE_ATTRS = ("history", "date_created", "mpi_size", "n_chunks", "chunk_keys", "chunk_index",
@@ -54,139 +53,6 @@ CONVENTIONS = "CF-1.8"
 # KeyError and RuntimeError (damaged object headers: "incorrect metadata checksum"), ValueError
 # and TypeError (damaged attributes or types).
 HDF5_READ_ERRORS = (OSError, ValueError, KeyError, RuntimeError, TypeError)
-
-
-@dataclass(frozen=True)
-class Var:
-    name: str
-    dtype: str                  # numpy dtype, or "str" for a variable-length string
-    extra: tuple                # extra dimensions after the grid (or point) dimensions
-    units: str
-    long_name: str
-    fill: object                # value of a point that failed before producing it
-    attrs: dict = field(default_factory=dict)
-
-
-def _flags(names):
-    return {"flag_values": np.arange(len(names), dtype=np.int8), "flag_meanings": " ".join(names)}
-
-
-def _variables(m, M, n_mass, n_cross):
-    """The stored variables: always the first block, the rest as needs ask."""
-    v = [
-        Var("regime", "i1", (), "1", "dynamical regime", REGIME_CODE["failed"], _flags(REGIMES)),
-        Var("period", "i4", (), "1", "period in section crossings (0: not periodic)", 0),
-        Var("transversally_unstable", "i1", (), "1",
-            "periodic in the section but lambda_max > 0 (saddle cycle)", 0, {"dtype": "bool"}),
-        Var("n_crossings", "i8", (), "1", "section crossings after the transient (all counted)", 0),
-        Var("cycle_time", "f8", (), "1", "period in time of the Newton-confirmed cycle (nan: no cycle)", np.nan),
-        Var("cycle_point", "f8", ("state",), "1", "section point of the Newton-confirmed cycle", np.nan),
-        Var("floquet", "f8", ("multiplier",), "1",
-            "moduli of the cycle's nontrivial Floquet multipliers, descending (nan: no cycle)", np.nan),
-        Var("floquet_argument", "f8", ("multiplier",), "rad",
-            "arguments of the cycle's nontrivial Floquet multipliers, in the order of floquet", np.nan),
-        Var("x_start", "f8", ("state",), "1", "state the point started from", np.nan),
-        Var("x_final", "f8", ("state",), "1", "state at the end of the integration", np.nan),
-        Var("averaged_time", "f8", (), "1", "averaging time actually integrated after the transient", np.nan),
-        Var("n_steps", "i8", (), "1", "accepted integration steps", 0),
-        Var("wall_s", "f8", (), "s", "wall-clock time of the point", np.nan),
-        Var("status", "i1", (), "1", "status of the point's computation", STATUS_CODE["error"], _flags(STATUS)),
-        Var("message", "str", (), "1", "reason of a non-ok status, or the classifier's note", ""),
-    ]
-    if m >= 1:
-        v += [
-            Var("lambda_max", "f8", (), "1", "largest Lyapunov exponent (per unit of dimensionless time)", np.nan),
-            Var("lambda_max_stderr", "f8", (), "1", "standard error of lambda_max (batch means)", np.nan),
-            Var("kaplan_yorke", "f8", (), "1",
-                "Kaplan-Yorke dimension (nan when not determined by the exponents computed)", np.nan),
-            Var("divergence_mean", "f8", (), "1", "time average of the Jacobian's trace (sum of all exponents)",
-                np.nan),
-        ]
-    if M:
-        v += [Var("spectrum", "f8", ("exponent",), "1", "Lyapunov exponents, descending", np.nan),
-              Var("spectrum_stderr", "f8", ("exponent",), "1", "standard errors of the exponents", np.nan)]
-    if n_mass:
-        v.append(Var("stick_fraction", "f8", ("mass",), "1", "fraction of the averaging time each mass sticks",
-                     np.nan))
-    if n_cross:
-        v += [Var("poincare", "f8", ("crossing", "state"), "1",
-                  "Poincare section points (state at each crossing; NaN-padded beyond n_crossings)", np.nan),
-              Var("poincare_t", "f8", ("crossing",), "1", "time of each section crossing (NaN-padded)", np.nan)]
-    return tuple(v)
-
-
-class Catalogue:
-    """What a scene stores, and how a point's result becomes a record of it."""
-
-    def __init__(self, scene):
-        self.scene = scene
-        sysm = scene.system
-        self.state_names = tuple(sysm.state_names)
-        self.n = sysm.dim
-        self.m = scene.settings.exponents
-        self.M = scene.needs.spectrum
-        self.n_mass = sysm.n_contacts if scene.needs.stick_fraction else 0
-        self.n_cross = scene.settings.max_poincare if scene.needs.poincare else 0
-        self.variables = _variables(self.m, self.M, self.n_mass, self.n_cross)
-        self.extra_sizes = {"state": self.n, "multiplier": self.n - 1, "exponent": self.M, "mass": self.n_mass,
-                            "crossing": self.n_cross}
-
-    def shape_of(self, var):
-        return tuple(self.extra_sizes[d] for d in var.extra)
-
-    def record(self, result, x_start, wall_s):
-        """A record (dict name -> value) of a ``PointResult``; Poincare rows are not padded."""
-        r = {
-            "regime": result.regime_code, "period": result.period,
-            "transversally_unstable": int(bool(result.transversally_unstable)),
-            "n_crossings": result.n_crossings, "x_start": np.asarray(x_start, float),
-            **_cycle_record(result.cycle, self.n),
-            "x_final": np.asarray(result.x_final, float), "averaged_time": result.averaged_time,
-            "n_steps": result.n_steps, "wall_s": wall_s,
-            "status": STATUS_CODE.get(result.status, STATUS_CODE["error"]),
-            "message": result.message if result.status in STATUS_CODE else
-            f"unknown status {result.status!r}: {result.message}",
-        }
-        ex, se = np.asarray(result.exponents, float), np.asarray(result.exponents_stderr, float)
-        if self.m >= 1:
-            r["lambda_max"] = float(ex[0]) if ex.size else np.nan
-            r["lambda_max_stderr"] = float(se[0]) if se.size else np.nan
-            r["kaplan_yorke"] = result.kaplan_yorke
-            r["divergence_mean"] = result.divergence_mean
-        if self.M:
-            r["spectrum"] = _pad(ex[:self.M], self.M)
-            r["spectrum_stderr"] = _pad(se[:self.M], self.M)
-        if self.n_mass:
-            r["stick_fraction"] = np.asarray(result.stick_fraction, float)
-        if self.n_cross:
-            r["poincare"] = np.asarray(result.poincare[:self.n_cross, 1:], float)
-            r["poincare_t"] = np.asarray(result.poincare[:self.n_cross, 0], float)
-        return r
-
-    def error_record(self, x_start, wall_s, message, status="error"):
-        """The record of a point whose computation raised: fill values, the status and the reason."""
-        r = {v.name: (np.full(self.shape_of(v), v.fill) if v.extra else v.fill) for v in self.variables}
-        r.update(x_start=np.asarray(x_start, float), wall_s=wall_s, status=STATUS_CODE[status], message=message)
-        if self.n_cross:
-            r["poincare"] = np.zeros((0, self.n))
-            r["poincare_t"] = np.zeros(0)
-        return r
-
-
-def _cycle_record(cycle, n):
-    """The confirmed cycle's variables (fill values when there is none)."""
-    if cycle is None:
-        return {"cycle_time": np.nan, "cycle_point": np.full(n, np.nan), "floquet": np.full(n - 1, np.nan),
-                "floquet_argument": np.full(n - 1, np.nan)}
-    mu = np.asarray(cycle.multipliers)
-    return {"cycle_time": float(cycle.time), "cycle_point": np.asarray(cycle.point, float),
-            "floquet": _pad(np.abs(mu), n - 1), "floquet_argument": _pad(np.angle(mu), n - 1)}
-
-
-def _pad(a, k):
-    out = np.full(k, np.nan)
-    out[:a.size] = a
-    return out
 
 
 # --------------------------------------------------------------------------- file helpers
@@ -428,130 +294,6 @@ def _stack(catalogue, records):
     return out
 
 
-# --------------------------------------------------------------------------- sizes
-
-# A floor on the CPU time of one accepted step per tangent vector + 1 (state alone: 1), for the
-# time estimate of absurd requests. Measured 5-18 us per step for 0..4 tangent vectors with dp5
-# and ros34pw2 on the 2-core development machine (benchmarks/faults.py prints it); 1 us is below
-# what any machine of today achieves with these kernels, so the estimate is a lower bound.
-STEP_SECONDS_FLOOR = 1e-6
-# Rank 0 of a sweep holds the chunk three times over at its peak: the records, their pickled copies
-# in the gather, and the padded arrays that are written.
-CHUNK_MEMORY_FACTOR = 3
-STRING_BYTES = 16               # a variable-length string: its HDF5 reference, the text not counted
-
-
-def memory_limit_bytes():
-    """Memory this process may use: the physical memory, or the cgroup's limit where lower (a
-    SLURM job's allocation). None where neither can be read."""
-    limits = []
-    try:
-        limits.append(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
-    except (ValueError, OSError, AttributeError):
-        pass
-    for f in ("/sys/fs/cgroup/memory.max", "/sys/fs/cgroup/memory/memory.limit_in_bytes"):
-        try:
-            text = Path(f).read_text().strip()
-        except OSError:
-            continue
-        if text.isdigit():
-            limits.append(int(text))
-    return min(limits) if limits else None
-
-
-def bytes_per_point(catalogue, compressible=True):
-    """Bytes one grid point takes in the atlas's (and a chunk's) variables, uncompressed; without
-    ``compressible`` only the variables written uncompressed (all but the Poincare sets)."""
-    total = 0
-    for v in catalogue.variables:
-        if not compressible and v.name in ("poincare", "poincare_t"):
-            continue
-        item = STRING_BYTES if v.dtype == "str" else np.dtype(v.dtype).itemsize
-        total += item * int(np.prod(catalogue.shape_of(v), dtype=np.int64))
-    return total
-
-
-def estimate(scene, n_chunks=1):
-    """What a scene would cost, from its grid, needs and settings alone (no point computed):
-    ``n_points``; ``bytes_per_point``; ``atlas_bytes`` (uncompressed; the Poincare sets are
-    compressed on disk, their NaN padding almost entirely); ``chunk_memory_bytes`` (the peak on
-    rank 0 of a sweep of the largest of ``n_chunks`` chunks, ``CHUNK_MEMORY_FACTOR`` x its
-    padded size); ``merge_memory_bytes`` (the grid's owner index and one chunk); ``cpu_s_min``, a
-    lower bound on the CPU time, ``n_points`` x ``point_cost``. Points of the stick-slip family
-    at eps = 1e3 take 1e2..1e4 times longer (steps of 1e-5..1e-8 while a mass sticks)."""
-    catalogue = Catalogue(scene)
-    n_points = 1
-    for size in scene.shape:
-        n_points *= int(size)               # Python integers: no overflow for absurd grids
-    per_point = bytes_per_point(catalogue)
-    per_unit = n_points // max(1, scene.n_units)
-    units_per_chunk = -(-scene.n_units // max(1, int(n_chunks)))
-    cpu_s = n_points * point_cost(scene.settings, scene.system.dim)["cpu_s_min"]
-    return {"n_points": n_points, "bytes_per_point": per_point, "atlas_bytes": n_points * per_point,
-            "chunk_points": units_per_chunk * per_unit,
-            "chunk_memory_bytes": CHUNK_MEMORY_FACTOR * units_per_chunk * per_unit * per_point,
-            "chunk_file_bytes_min": units_per_chunk * per_unit * bytes_per_point(catalogue, compressible=False),
-            "merge_memory_bytes": 4 * n_points + CHUNK_MEMORY_FACTOR * units_per_chunk * per_unit * per_point,
-            "cpu_s_min": cpu_s}
-
-
-def point_cost(settings, dim):
-    """Lower bounds of one point's cost: ``cpu_s_min`` (steps no longer than h_max over the
-    transient and the first averaging segment, or the whole time unless the point may stop early,
-    and no more than max_steps, at ``STEP_SECONDS_FLOOR`` x (1 + exponents) a step) and
-    ``memory_bytes`` (its section buffer, max_poincare rows of 1 + dim float64)."""
-    st = settings
-    early = st.stop_when_periodic or st.target_stderr > 0
-    t_min = st.transient + (st.time / st.n_history if early else st.time)
-    steps = min(t_min / st.h_max, float(st.max_steps))
-    return {"cpu_s_min": steps * STEP_SECONDS_FLOOR * (1 + st.exponents),
-            "memory_bytes": st.max_poincare * (1 + dim) * 8}
-
-
-def _free_bytes(directory):
-    import shutil
-    d = Path(directory)
-    while not d.exists() and d != d.parent:
-        d = d.parent
-    try:
-        return shutil.disk_usage(d).free
-    except OSError:
-        return None
-
-
-def check_chunk_resources(scene, k, n, out, memory=None, free=None):
-    """Refuse (``InputError``) a chunk whose records cannot fit this node's memory, or whose file
-    cannot fit the free space at ``out`` even without its compressible part, before any point is
-    computed. ``memory``/``free``: the limits to check against (default: this machine's)."""
-    start, stop = scene.chunk_bounds(k, n)
-    est = estimate(scene, 1)
-    per_unit = est["n_points"] // max(1, scene.n_units)
-    points = (stop - start) * per_unit
-    need_mem = CHUNK_MEMORY_FACTOR * points * est["bytes_per_point"]
-    memory = memory_limit_bytes() if memory is None else memory
-    one = point_cost(scene.settings, scene.system.dim)["memory_bytes"]
-    if memory is not None and one > memory:
-        raise InputError("settings.max_poincare", f"{scene.settings.max_poincare} section points take "
-                         f"{format_bytes(one)} per point, this node has {format_bytes(memory)}",
-                         f"max_poincare <= {memory // (8 * (1 + scene.system.dim))}")
-    cost = (f"{points} points, at least {format_seconds(est['cpu_s_min'] * points / max(1, est['n_points']))} "
-            f"of computing")
-    if memory is not None and need_mem > memory:
-        smallest = -(-scene.n_units * need_mem // max(1, (stop - start) * memory))
-        field = "settings.max_poincare" if scene.needs.poincare else "--chunk"
-        raise InputError(field, f"chunk {k}/{n} ({cost}) would need about {format_bytes(need_mem)} of memory on "
-                         f"rank 0 (the records and their padded arrays, {format_bytes(est['bytes_per_point'])} "
-                         f"a point) but this node has {format_bytes(memory)}",
-                         f"more chunks (--chunk K/N with N >= {smallest}), or a smaller settings.max_poincare")
-    free = _free_bytes(Path(out).parent) if free is None else free
-    need_disk = points * bytes_per_point(Catalogue(scene), compressible=False)
-    if free is not None and need_disk > free:
-        raise InputError("--out", f"chunk {k}/{n} ({cost}) needs at least {format_bytes(need_disk)} on disk, "
-                         f"{format_bytes(free)} are free at {str(Path(out).parent)!r}",
-                         "a file system with room for it, or more chunks")
-    return est
-
-
 # --------------------------------------------------------------------------- chunk files
 
 # Attributes covered by a chunk's content checksum: those the merge uses to accept a chunk and to
@@ -608,7 +350,6 @@ def verify_chunk(path):
     chunk format, and the content checksum written with it matches what is read now. Returns its
     attributes; raises ``InputError`` naming the file and the problem."""
     import h5netcdf
-    from .scene import CHUNK_FORMAT
     path = Path(path)
     if not path.is_file():
         raise InputError("CHUNK", f"no such file: {str(path)!r}", "chunk files of stickslip sweep")
@@ -686,7 +427,6 @@ def write_chunk(path, scene, chunk, records, meta=None):
     ``meta``: extra (volatile) attributes. A full disk raises ``OSError`` (ENOSPC) and leaves
     ``path`` as it was."""
     import h5netcdf
-    from .scene import CHUNK_FORMAT, content_key
     catalogue = Catalogue(scene)
     points = chunk.points
     if len(records) != len(points):
@@ -784,7 +524,6 @@ _MUST_MATCH = ("system", "mode", "settings", "needs", "state_names")
 
 
 def _check_compatible(path, attrs, scene):
-    from .scene import CHUNK_FORMAT
     if attrs.get("format") != CHUNK_FORMAT:
         raise InputError("CHUNK", f"{str(path)!r} is not a chunk file of this version (format "
                          f"{attrs.get('format')!r})", CHUNK_FORMAT)
@@ -911,30 +650,6 @@ def _merge_one(path, attrs, scene, catalogue, grid_shape, owner, ci, paths, targ
     return len(idx), len(boxes)
 
 
-def _check_merge_resources(scene, paths, out):
-    """Refuse a merge that cannot fit: the atlas takes about what its chunks take on disk (the
-    same variables, compressed alike); the merge holds the grid's owner index (4 bytes a point)
-    and the largest variable of one chunk in memory."""
-    sizes = [p.stat().st_size for p in paths if p.exists()]
-    free = _free_bytes(Path(out).parent)
-    # a margin: HDF5 must not meet a full disk (after a failed write it cannot close the file,
-    # and the process crashes at exit), so refuse where the atlas might not fit
-    need = int(1.25 * sum(sizes)) + (1 << 20)
-    if free is not None and need > free:
-        raise InputError("--out", f"the atlas needs about {format_bytes(need)} (its {len(paths)} chunk(s) take "
-                         f"{format_bytes(sum(sizes))}), {format_bytes(free)} are free at {str(Path(out).parent)!r}",
-                         "a file system with room for the atlas")
-    memory = memory_limit_bytes()
-    catalogue = Catalogue(scene)
-    largest = max((STRING_BYTES if v.dtype == "str" else np.dtype(v.dtype).itemsize)
-                  * int(np.prod(catalogue.shape_of(v), dtype=np.int64)) for v in catalogue.variables)
-    n_points = estimate(scene)["n_points"]
-    need = 4 * n_points + largest * -(-n_points // max(1, len(paths)))     # a lower bound
-    if memory is not None and need > memory:
-        raise InputError("CHUNK", f"merging needs about {format_bytes(need)} of memory (the grid's index and the "
-                         f"largest chunk), this node has {format_bytes(memory)}", "smaller chunks, or a bigger node")
-
-
 def merge_chunks(paths, out, scene=None, log=None):
     """Merge chunk files into the atlas ``out``.
 
@@ -944,7 +659,6 @@ def merge_chunks(paths, out, scene=None, log=None):
     Raises ``InputError`` (and leaves no file) if the chunks do not tile the grid exactly once,
     hold foreign points, or were computed with other settings."""
     import h5netcdf
-    from .scene import Scene
     paths = [Path(p) for p in paths]
     if not paths:
         raise InputError("CHUNK", "no chunk files given", "one or more chunk files")
@@ -955,7 +669,7 @@ def merge_chunks(paths, out, scene=None, log=None):
         scene = Scene.from_text(attrs0["scene"])
     catalogue = Catalogue(scene)
     grid_shape = scene.shape
-    _check_merge_resources(scene, paths, out)
+    check_merge_resources(scene, paths, out)
     owner = np.full(grid_shape, -1, dtype=np.int32)     # chunk number of each grid point
     out = Path(out)
     remove_stale_tmp(out)
@@ -1042,7 +756,6 @@ def check_atlas(path, field="ATLAS"):
     file, another netCDF/HDF5 file, a text or an empty file are refused by name. Returns the
     file's global attributes."""
     import h5netcdf
-    from .scene import CHUNK_FORMAT
     path = Path(path)
     allowed = "an atlas written by stickslip merge"
     if not path.is_file():

@@ -28,7 +28,10 @@ import numpy as np
 import yaml
 
 from . import __version__
+from .cost import estimate
 from .errors import InputError
+from .formatting import format_bytes, format_seconds
+from .orbit import resolve_method
 from .sections import Section
 from .settings import Settings
 from .systems import get_system
@@ -36,12 +39,12 @@ from .systems import get_system
 NEEDS = ("poincare", "lambda_max", "spectrum", "stick_fraction", "regime")
 DIRECTIONS = ("up", "down")
 CHUNK_FORMAT = "stickslip-chunk-1"
-# Grids beyond these sizes are refused with an estimate of what they would cost (atlas.estimate):
+# Grids beyond these sizes are refused with an estimate of what they would cost (cost.estimate):
 # past 1e9 points the merge's grid index alone takes 4 GB and even 1 ms a point is 11 CPU-days; an
 # axis of more than 1e7 values is larger than any figure can show.
 MAX_AXIS_POINTS = 10 ** 7
 MAX_GRID_POINTS = 10 ** 9
-# A scene whose lower bound of CPU time (atlas.estimate: steps no longer than h_max at 1 us) passes
+# A scene whose lower bound of CPU time (cost.estimate: steps no longer than h_max at 1 us) passes
 # 1e9 s (30 CPU-years; really 5-20x more) is refused as a mistake.
 MAX_CPU_SECONDS = 1e9
 
@@ -349,8 +352,7 @@ class Scene:
         self._check_size()
 
     def _check_size(self):
-        """Refuse a grid too large to be meant, with what it would cost (``atlas.estimate``)."""
-        from .atlas import estimate, format_bytes, format_seconds
+        """Refuse a grid too large to be meant, with what it would cost (``cost.estimate``)."""
         n = 1
         for a in self.axes:
             n *= len(a)
@@ -464,7 +466,6 @@ class Scene:
         if settings.target_stderr > 0 and not settings.exponents:
             raise InputError("settings.target_stderr", "needs exponents (lambda_max, spectrum or regime)",
                              "0 when no exponents are needed")
-        from .orbit import resolve_method
         resolve_method(self.system, self.params, settings)     # method known and fit for the system
         return settings
 

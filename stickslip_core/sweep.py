@@ -32,8 +32,8 @@ profile) and by the watchdogs of their own node.
 Ranks that run out of work wait in a non-blocking barrier polled with growing sleeps, not in a
 spinning collective; then rank 0 gathers the records and writes the chunk file (so rank 0 holds
 the whole chunk: up to 3 x points x max_poincare x (n + 1) x 8 bytes with Poincare points,
-``atlas.estimate``; a chunk that cannot fit this node's memory, or its file the free disk, is
-refused before any point is computed, ``atlas.check_chunk_resources``). Results are a
+``cost.estimate``; a chunk that cannot fit this node's memory, or its file the free disk, is
+refused before any point is computed, ``cost.check_chunk_resources``). Results are a
 function of the scene and the point alone (a unit is computed start to end by one rank, the
 kernels are deterministic), so the chunk is bitwise the same for any number of ranks.
 
@@ -51,9 +51,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .atlas import STATUS, STATUS_CODE, Catalogue, check_chunk_resources, write_chunk
+from .atlas import verify_chunk, write_chunk
+from .catalogue import STATUS, STATUS_CODE, Catalogue
+from .cost import check_chunk_resources
 from .errors import InputError
 from .formatting import format_duration
+from .point import compute_point
 from .regimes import CODE as REGIME_CODE
 
 # Environment variables through which launchers state the world size they started.
@@ -416,7 +419,7 @@ def compute_unit(scene, catalogue, unit, compute=None, on_point=None):
     exception in the point kernel is caught and recorded as status ``error`` with its reason.
     ``compute``: the point kernel, default ``point.compute_point``."""
     if compute is None:
-        from .point import compute_point as compute
+        compute = compute_point
     records = []
     x = scene.x0
     note = ""
@@ -449,7 +452,6 @@ def compute_unit(scene, catalogue, unit, compute=None, on_point=None):
 def _check_root(comm, root, scene, k, n, out):
     """Called while waiting for rank 0 to write the file: if rank 0 (on this node) is gone, exit 0
     where it wrote the chunk whole (the file verifies and is this chunk), else abort the job."""
-    from .atlas import verify_chunk
     if not root or process_start(root[0][1]) == root[0][2]:
         return
     try:
@@ -482,7 +484,6 @@ def _warm_up(scene, point):
     the first points' cost in the atlas. A failure here is left to the point itself to report."""
     from dataclasses import replace
 
-    from .point import compute_point
     try:
         compute_point(scene.system, point.params, scene.x0,
                       replace(scene.settings, transient=0.0, time=1.0, target_stderr=0.0, stop_when_periodic=False,

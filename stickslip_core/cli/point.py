@@ -59,7 +59,8 @@ def run(args):
     if args.x0 is not None:
         x0 = system.initial_state(args.x0.split(","), field_name="--x0")
     settings = settings_from_args(args)
-    from ..atlas import format_bytes, memory_limit_bytes, point_cost
+    from ..cost import memory_limit_bytes, point_cost
+    from ..formatting import format_bytes
     need, memory = point_cost(settings, system.dim)["memory_bytes"], memory_limit_bytes()
     if memory is not None and need > memory:     # refused before the allocation fails
         raise InputError("settings.max_poincare", f"{settings.max_poincare} section points take "
