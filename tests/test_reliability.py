@@ -268,7 +268,7 @@ def _enospc(*args, **kwargs):
 def test_a_full_disk_is_one_clear_error_and_earlier_results_stay(chunks, tmp_path, monkeypatch, capsys):
     """Writes that fail with ENOSPC (the chunk's file write, the atlas's HDF5 writes): exit code
     1, one line naming the cause, no temporary file, the files written before untouched."""
-    from stickslip_core import atlas as atlas_mod
+    from stickslip_core.atlas import merge as merge_mod, storage as storage_mod
     from stickslip_core.cli import main
     d, paths, ref = chunks
     scene_path = d / "scene.yaml"
@@ -291,7 +291,7 @@ def test_a_full_disk_is_one_clear_error_and_earlier_results_stay(chunks, tmp_pat
     atlas = tmp_path / "atlas.nc"
     atlas.write_bytes(ref.read_bytes())
     before = atlas.read_bytes()
-    real_create = atlas_mod._create
+    real_create = storage_mod.create_variable
     calls = []
 
     def failing_create(f, name, *a, **k):
@@ -299,7 +299,8 @@ def test_a_full_disk_is_one_clear_error_and_earlier_results_stay(chunks, tmp_pat
         if len(calls) > 5:
             _enospc()
         return real_create(f, name, *a, **k)
-    monkeypatch.setattr(atlas_mod, "_create", failing_create)
+    for mod in (merge_mod, storage_mod):        # the merge's variables and their coordinates
+        monkeypatch.setattr(mod, "create_variable", failing_create)
     code = main(["merge", *map(str, paths), "--out", str(atlas), "--quiet"])
     monkeypatch.undo()
     err = capsys.readouterr().err.strip().splitlines()
