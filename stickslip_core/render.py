@@ -462,7 +462,7 @@ def _open(ds):
     if ds is None or not isinstance(ds, (str, Path)):
         return ds
     import xarray as xr
-    return xr.open_dataset(ds, engine="h5netcdf")   # as atlas.py: one HDF5 library per process
+    return xr.open_dataset(ds, engine="h5netcdf")   # as the atlas package: one HDF5 library per process
 
 
 def swept_dims(ds):

@@ -19,7 +19,7 @@ FLAGS = {"flag_values": np.arange(len(REGIMES), dtype=np.int8), "flag_meanings":
 
 
 # --------------------------------------------------------------------------------------------
-# Synthetic atlases with the names of atlas.py: the logistic map stands in for the Poincare
+# Synthetic atlases with the names of the catalogue: the logistic map stands in for the Poincare
 # sets (period doubling to chaos), with ragged NaN-padded counts and one escaped point.
 
 def _logistic(r, k, x=0.3, skip=300):
