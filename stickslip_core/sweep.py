@@ -32,8 +32,8 @@ profile) and by the watchdogs of their own node.
 Ranks that run out of work wait in a non-blocking barrier polled with growing sleeps, not in a
 spinning collective; then rank 0 gathers the records and writes the chunk file (so rank 0 holds
 the whole chunk: up to 3 x points x max_poincare x (n + 1) x 8 bytes with Poincare points,
-``atlas.estimate``; a chunk that cannot fit this node's memory, or its file the free disk, is
-refused before any point is computed, ``atlas.check_chunk_resources``). Results are a
+``cost.estimate``; a chunk that cannot fit this node's memory, or its file the free disk, is
+refused before any point is computed, ``cost.check_chunk_resources``). Results are a
 function of the scene and the point alone (a unit is computed start to end by one rank, the
 kernels are deterministic), so the chunk is bitwise the same for any number of ranks.
 
@@ -51,8 +51,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .atlas import STATUS, STATUS_CODE, Layout, check_chunk_resources, write_chunk
+from .atlas import verify_chunk, write_chunk
+from .catalogue import STATUS, STATUS_CODE, Catalogue
+from .cost import check_chunk_resources
 from .errors import InputError
+from .formatting import format_duration
+from .point import compute_point
 from .regimes import CODE as REGIME_CODE
 
 # Environment variables through which launchers state the world size they started.
@@ -336,15 +340,6 @@ def _draws(schedule, counter, rank, size, n_units):
 
 # --------------------------------------------------------------------------- progress
 
-def _fmt_time(s):
-    if not np.isfinite(s):
-        return "--"
-    s = int(round(s))
-    h, r = divmod(s, 3600)
-    m, s = divmod(r, 60)
-    return f"{h}h{m:02d}m" if h else (f"{m}m{s:02d}s" if m else f"{s}s")
-
-
 def launcher_has_tty():
     """Under mpiexec a rank's stderr is a pipe to the launcher, which forwards it: look whether the
     launcher's own stderr is a terminal (Linux /proc; False where that cannot be told)."""
@@ -401,11 +396,11 @@ class Progress:
             width = 30
             fill = int(width * done / self.total) if self.total else width
             self.stream.write(f"\r{self.label} [{'#' * fill}{'.' * (width - fill)}] {done}/{self.total} "
-                              f"{pct:3.0f}% {rate:.3g} pt/s ETA {_fmt_time(eta)}  ")
+                              f"{pct:3.0f}% {rate:.3g} pt/s ETA {format_duration(eta)}  ")
         else:
             stamp = time.strftime("%Y-%m-%dT%H:%M:%S")
             self.stream.write(f"{stamp} {self.label}: {done}/{self.total} points ({pct:.0f}%), {rate:.3g} pt/s, "
-                              f"elapsed {_fmt_time(el)}, ETA {_fmt_time(eta)}\n")
+                              f"elapsed {format_duration(el)}, ETA {format_duration(eta)}\n")
         self.stream.flush()
 
     def close(self):
@@ -417,14 +412,14 @@ class Progress:
 
 # --------------------------------------------------------------------------- computing
 
-def compute_unit(scene, layout, unit, compute=None, on_point=None):
+def compute_unit(scene, catalogue, unit, compute=None, on_point=None):
     """Records of one unit's points, in order. Mode follow: each point starts from the previous
     point's final state; after a point that did not end with status ok (or with a non-finite
     state) the line restarts from the scene's x0, and that point's message says so. A Python
     exception in the point kernel is caught and recorded as status ``error`` with its reason.
     ``compute``: the point kernel, default ``point.compute_point``."""
     if compute is None:
-        from .point import compute_point as compute
+        compute = compute_point
     records = []
     x = scene.x0
     note = ""
@@ -434,9 +429,9 @@ def compute_unit(scene, layout, unit, compute=None, on_point=None):
         t = time.perf_counter()
         try:
             res = compute(scene.system, p.params, x, scene.settings)
-            rec = layout.record(res, x, time.perf_counter() - t)
+            rec = catalogue.record(res, x, time.perf_counter() - t)
         except Exception as exc:        # a failing point never takes the sweep down
-            rec = layout.error_record(x, time.perf_counter() - t, f"{type(exc).__name__}: {exc}")
+            rec = catalogue.error_record(x, time.perf_counter() - t, f"{type(exc).__name__}: {exc}")
         bad = _nan_outputs(rec) if rec["status"] == STATUS_CODE["ok"] else ""
         if bad:                         # an "ok" that carries NaN is a failure, said so, never a value
             rec["status"], rec["regime"] = STATUS_CODE["nonfinite"], REGIME_CODE["failed"]
@@ -457,7 +452,6 @@ def compute_unit(scene, layout, unit, compute=None, on_point=None):
 def _check_root(comm, root, scene, k, n, out):
     """Called while waiting for rank 0 to write the file: if rank 0 (on this node) is gone, exit 0
     where it wrote the chunk whole (the file verifies and is this chunk), else abort the job."""
-    from .atlas import verify_chunk
     if not root or process_start(root[0][1]) == root[0][2]:
         return
     try:
@@ -490,7 +484,6 @@ def _warm_up(scene, point):
     the first points' cost in the atlas. A failure here is left to the point itself to report."""
     from dataclasses import replace
 
-    from .point import compute_point
     try:
         compute_point(scene.system, point.params, scene.x0,
                       replace(scene.settings, transient=0.0, time=1.0, target_stderr=0.0, stop_when_periodic=False,
@@ -524,7 +517,7 @@ def run_chunk(scene, k, n, out, comm=None, schedule="counter", progress="auto", 
             raise SystemExit(2)
         raise InputError(*refusal)
     chunk = scene.chunk(k, n)
-    layout = Layout(scene)
+    catalogue = Catalogue(scene)
     counter = SharedCounter(comm) if comm.size > 1 else LocalCounter()
     watchdog = PeerWatchdog(comm, comm.node_peers()).start() if comm.size > 1 else None
     stream = stream or sys.stderr
@@ -544,7 +537,7 @@ def run_chunk(scene, k, n, out, comm=None, schedule="counter", progress="auto", 
     try:
         for u in _draws(schedule, counter, comm.rank, comm.size, len(chunk.units)):
             t = time.perf_counter()
-            mine[u] = compute_unit(scene, layout, chunk.units[u], compute, on_point)
+            mine[u] = compute_unit(scene, catalogue, chunk.units[u], compute, on_point)
             compute_s += time.perf_counter() - t
         t_done = time.perf_counter()
         cpu_s = time.process_time() - cpu0
