@@ -1,6 +1,7 @@
 """The package's imports flow one way (cli -> sweep -> atlas -> scene -> analysis -> integrators
 -> systems): no module imports, directly or through others, a module that imports it, and every
-import of a package module is at the top of its module, where the dependency is seen.
+import of a package module is at the top of its module, where the dependency is seen (the command
+line's lazy imports excepted, ``LAZY``).
 
 Read from the sources (``ast``), nothing is imported. A module's imports of package modules are
 its edges, those inside functions too (a cycle deferred to call time is still a cycle);
@@ -129,8 +130,16 @@ def test_the_package_has_no_import_cycle():
     assert not cycles, "import cycles:\n" + "\n".join(f"{', '.join(c)} (e.g. {_path_in(graph, c)})" for c in cycles)
 
 
+# Where an import inside a function is the design: the command line answers ``--help`` and a usage
+# error without loading numba, scipy and the kernels (0.1 s instead of 2 s), so each subcommand
+# imports the library in its ``run``; ``import stickslip_core`` stays as light (``open_atlas``).
+# The cycle test above still counts these imports as edges.
+LAZY = (f"{PACKAGE}/cli/", f"{PACKAGE}/__init__.py")
+
+
 def test_package_modules_are_imported_at_the_top_of_a_module():
     _, nested = _imports(_modules())
+    nested = [line for line in nested if not line.startswith(LAZY)]
     assert not nested, "imports of package modules inside functions:\n" + "\n".join(nested)
 
 

@@ -8,12 +8,15 @@ estimate over the s stages and f(y_new); zeros for a method with no embedded pai
 for a method with two estimates, combined by ``control.combined_norm``) and ``P`` ((s + 1) x q,
 or one row per stage of A when the dense output has extra stages: dense-output polynomial
 coefficients in theta, theta^2, ..., theta^q; an empty array selects cubic Hermite
-interpolation). A
-``RosenbrockTableau`` packs its coefficients into the same five arrays (see its docstring).
+interpolation). A ``RosenbrockTableau`` gives the same five (in its transformed variables, ``c``
+the Butcher nodes) and its own: ``coupling``, ``dense_rows``, ``gamma`` and the flags. The
+kernels read either as a ``records.Scheme``.
 """
 from dataclasses import dataclass
 
 import numpy as np
+
+from . import dop853_coefficients
 
 
 @dataclass(frozen=True)
@@ -82,7 +85,7 @@ def _dop853_dense(B, D, n_rows):
 
 
 def _dop853():
-    from . import dop853_coefficients as d
+    d = dop853_coefficients
     return Tableau(
         name="dop853",
         A=np.ascontiguousarray(d.A), b=np.ascontiguousarray(d.B), c=np.ascontiguousarray(d.C),
