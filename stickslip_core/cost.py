@@ -12,9 +12,8 @@ from .errors import InputError
 from .formatting import format_bytes, format_seconds
 
 # A floor on the CPU time of one accepted step per tangent vector + 1 (state alone: 1), for the
-# time estimate of absurd requests. Measured 5-18 us per step for 0..4 tangent vectors with dp5
-# and ros34pw2 on the 2-core development machine (benchmarks/faults.py prints it); 1 us is below
-# what any machine of today achieves with these kernels, so the estimate is a lower bound.
+# time estimate of absurd requests: 1 us is below what any machine of today achieves with these
+# kernels (benchmarks/faults.py prints the measured cost per step), so the estimate is a lower bound.
 STEP_SECONDS_FLOOR = 1e-6
 # Rank 0 of a sweep holds the chunk three times over at its peak: the records, their pickled copies
 # in the gather, and the padded arrays that are written.

@@ -4,7 +4,7 @@ family it may use) and the arrays the call updates (``Track``).
 Every method family (explicit Runge-Kutta, Rosenbrock, the per-step switch between them, the
 event-driven exact model) runs through ``driver.advance(problem, track, t0, t1, accumulate)``
 with these two records; numba passes named tuples of arrays as structs, so the kernels read
-``scheme.A`` where they used to take twenty positional arrays. Python builds them here and only
+``scheme.A`` instead of twenty positional arrays. Python builds them here and only
 here (``scheme``, ``problem``), from the tableaus and the settings arrays of ``layout``.
 """
 from collections import namedtuple
