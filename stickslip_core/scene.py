@@ -192,13 +192,25 @@ def _schema_error_text(err):
     return InputError(field, err.message, allowed)
 
 
-def _fill_defaults(doc, sch):
-    """Fill the schema's ``default`` values into ``doc`` (objects only, recursively)."""
+def fill_defaults(doc, sch, defs=None):
+    """Fill the schema's ``default`` values into ``doc`` (objects only, recursively). With
+    ``defs`` (a schema's ``$defs``), local ``#/$defs/NAME`` references are followed too, also
+    as the ``additionalProperties`` of a mapping; other references are left alone."""
+    def local(sub):
+        ref = sub.get("$ref", "") if defs is not None and isinstance(sub, dict) else ""
+        return defs[ref.split("/")[-1]] if ref.startswith("#/$defs/") else sub
+
     for key, sub in sch.get("properties", {}).items():
+        sub = local(sub)
         if key not in doc and "default" in sub:
             doc[key] = copy.deepcopy(sub["default"])
         if isinstance(doc.get(key), dict) and sub.get("type") == "object":
-            _fill_defaults(doc[key], sub)
+            fill_defaults(doc[key], sub, defs)
+            extra = sub.get("additionalProperties")
+            if isinstance(extra, dict) and local(extra) is not extra:
+                for item in doc[key].values():
+                    if isinstance(item, dict):
+                        fill_defaults(item, local(extra), defs)
 
 
 def validate_document(doc):
@@ -278,6 +290,18 @@ class Chunk:
         return sum(len(u.points) for u in self.units)
 
 
+def initial_state(system, x0, field="x0"):
+    """The initial state of ``system`` from ``x0`` as a scene or point gives it: a list of every
+    state in order, a mapping STATE: value (states not named are 0), or None (the system's)."""
+    if isinstance(x0, dict):
+        for k in x0:
+            if k not in system.state_names:
+                raise InputError(f"{field}.{k}", f"unknown state of system {system.name!r}",
+                                 ", ".join(system.state_names))
+        x0 = [x0.get(k, 0.0) for k in system.state_names]
+    return system.initial_state(x0, field_name=field)
+
+
 class Scene:
     """A validated scene. Build with ``load_scene(path)`` or ``Scene.from_text(yaml_text)``.
 
@@ -290,7 +314,7 @@ class Scene:
     def __init__(self, doc, name=None):
         doc = copy.deepcopy(doc)
         validate_document(doc)
-        _fill_defaults(doc, schema())
+        fill_defaults(doc, schema())
         if "name" not in doc:
             doc["name"] = name or "scene"
         self.name = doc["name"]
@@ -318,7 +342,7 @@ class Scene:
         self.params = sysm.params(doc["params"], field_prefix="params")
         self.fixed = {k: v for k, v in self.params.items() if k not in names}
         self.axes = tuple(self._axis(i, a) for i, a in enumerate(doc["sweep"]))
-        self.x0 = self._x0(doc)
+        self.x0 = initial_state(self.system, doc.get("x0"))
         doc["x0"] = [float(v) for v in self.x0]
 
         self.mode = doc["mode"]
@@ -424,16 +448,6 @@ class Scene:
                 raise InputError(f"{field}.{key}", f"{name}={v:g}: {exc.problem}", exc.allowed) from None
         values.setflags(write=False)
         return Axis(name, values, spec, kind)
-
-    def _x0(self, doc):
-        sysm = self.system
-        x0 = doc.get("x0")
-        if isinstance(x0, dict):
-            for k in x0:
-                if k not in sysm.state_names:
-                    raise InputError(f"x0.{k}", f"unknown state of system {sysm.name!r}", ", ".join(sysm.state_names))
-            x0 = [x0.get(k, 0.0) for k in sysm.state_names]
-        return sysm.initial_state(x0, field_name="x0")
 
     def _needs(self, items):
         seen = {}
