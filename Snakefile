@@ -20,5 +20,5 @@ include: "workflow/rules/continuation.smk"
 
 rule all:
     input:
-        all_targets(),
+        PLAN.targets(),
     default_target: True

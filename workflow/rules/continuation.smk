@@ -5,9 +5,9 @@ rule continuation:
     """`stickslip continue` from a periodic cell of a scene: the branch (and the doubled ones)
     and its diagram over the scene's brute-force diagram."""
     input:
-        unpack(continuation_inputs),
+        unpack(lambda wildcards: PLAN.continuation_inputs(wildcards.name)),
     wildcard_constraints:
-        name="|".join(n for n, c in CONTINUATIONS.items() if "param2" not in c) or "^$",
+        name="|".join(PLAN.continuation_names(two_parameters=False)) or "^$",
     output:
         [f"{RESULTS}/{{name}}/branch.{fmt}" for fmt in FORMATS],
         data=f"{RESULTS}/{{name}}/branch.nc",
@@ -19,7 +19,7 @@ rule continuation:
     benchmark:
         f"{LOGS}/benchmarks/continuation/{{name}}.tsv"
     params:
-        options=continuation_options,
+        options=lambda wildcards: PLAN.continuation_options(wildcards.name),
         outdir=lambda wildcards: f"{RESULTS}/{wildcards.name}",
         formats=",".join(FORMATS),
     shell:
@@ -31,9 +31,9 @@ rule continuation_two_parameters:
     """As `continuation`, with the folds and period doublings continued in two parameters and
     drawn over a map (curves.*, curve_K.nc)."""
     input:
-        unpack(continuation_inputs),
+        unpack(lambda wildcards: PLAN.continuation_inputs(wildcards.name)),
     wildcard_constraints:
-        name="|".join(n for n, c in CONTINUATIONS.items() if "param2" in c) or "^$",
+        name="|".join(PLAN.continuation_names(two_parameters=True)) or "^$",
     output:
         [f"{RESULTS}/{{name}}/branch.{fmt}" for fmt in FORMATS],
         [f"{RESULTS}/{{name}}/curves.{fmt}" for fmt in FORMATS],
@@ -46,7 +46,7 @@ rule continuation_two_parameters:
     benchmark:
         f"{LOGS}/benchmarks/continuation/{{name}}.tsv"
     params:
-        options=continuation_options,
+        options=lambda wildcards: PLAN.continuation_options(wildcards.name),
         outdir=lambda wildcards: f"{RESULTS}/{wildcards.name}",
         formats=",".join(FORMATS),
     shell:

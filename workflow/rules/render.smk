@@ -4,7 +4,7 @@
 rule render:
     """One figure of a scene (bifurcation, chaos_map, regime_map, period_map) in every format."""
     input:
-        unpack(render_inputs),
+        unpack(lambda wildcards: PLAN.render_inputs(wildcards.scene, wildcards.figure)),
     output:
         [f"{RESULTS}/{{scene}}/figures/{{figure}}.{fmt}" for fmt in FORMATS],
     conda:
@@ -12,7 +12,7 @@ rule render:
     log:
         f"{LOGS}/render/{{scene}}.{{figure}}.log",
     params:
-        options=render_options,
+        options=lambda wildcards: PLAN.render_options(wildcards.scene, wildcards.figure),
         outdir=lambda wildcards: f"{RESULTS}/{wildcards.scene}/figures",
     shell:
         "stickslip render {input.atlas} --out {params.outdir} --figures {wildcards.figure} "
@@ -23,8 +23,8 @@ rule compare:
     """Two atlases of one grid compared cell by cell (`stickslip compare`): the disagreement map
     (or, with eps, the eps-convergence map), its data and its counts."""
     input:
-        a=lambda wildcards: f"{RESULTS}/{COMPARISONS[wildcards.comparison]['a']}/atlas.nc",
-        b=lambda wildcards: f"{RESULTS}/{COMPARISONS[wildcards.comparison]['b']}/atlas.nc",
+        a=lambda wildcards: f"{RESULTS}/{PLAN.comparisons[wildcards.comparison]['a']}/atlas.nc",
+        b=lambda wildcards: f"{RESULTS}/{PLAN.comparisons[wildcards.comparison]['b']}/atlas.nc",
     output:
         figures=[f"{RESULTS}/{{comparison}}/{{stem}}.{fmt}" for fmt in FORMATS],
         data=f"{RESULTS}/{{comparison}}/{{stem}}.nc",
@@ -38,8 +38,8 @@ rule compare:
     benchmark:
         f"{LOGS}/benchmarks/compare/{{comparison}}.{{stem}}.tsv"
     params:
-        eps=lambda wildcards: "--eps" if COMPARISONS[wildcards.comparison].get("eps") else "",
-        lambda_rtol=lambda wildcards: COMPARISONS[wildcards.comparison].get("lambda_rtol", 0.2),
+        eps=lambda wildcards: "--eps" if PLAN.comparisons[wildcards.comparison].get("eps") else "",
+        lambda_rtol=lambda wildcards: PLAN.comparisons[wildcards.comparison].get("lambda_rtol", 0.2),
         outdir=lambda wildcards: f"{RESULTS}/{wildcards.comparison}",
         formats=",".join(FORMATS),
     shell:
@@ -52,22 +52,20 @@ rule point:
     running history, the JSON result and the point's figures in results/NAME/."""
     output:
         json=f"{RESULTS}/{{point}}/point.json",
-        figures=[f"{RESULTS}/{{point}}/{fig}.{fmt}" for fig in POINT_FIGURES for fmt in ("png", "pdf")],
+        figures=[f"{RESULTS}/{{point}}/{fig}.{fmt}" for fig in plan.POINT_FIGURES for fmt in plan.POINT_FORMATS],
     conda:
         ENV
     log:
         f"{LOGS}/point/{{point}}.log",
     params:
-        args=lambda wildcards: point_args(wildcards.point),
+        args=lambda wildcards: PLAN.points[wildcards.point].args,
         outdir=lambda wildcards: f"{RESULTS}/{wildcards.point}",
     shell:
         "stickslip point {params.args} --json --history --plot {params.outdir} > {output.json} 2> {log}"
 
 
 onsuccess:
-    figures = [f for name in SCENES for f in scene_figures(name)] + [
-        f for name in POINTS for f in point_outputs(name) if not f.endswith(".json")
-    ]
+    figures = PLAN.figure_files()
     if figures:
         shown = [f for f in figures if f.endswith(".png")] or figures
         print(f"\nFigures ({len(figures)} files; the PNGs):\n  " + "\n  ".join(shown))

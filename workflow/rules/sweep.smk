@@ -15,8 +15,8 @@ rule scene:
     log:
         f"{LOGS}/scene/{{scene}}.log",
     params:
-        text=lambda wildcards: SCENES[wildcards.scene].to_yaml(),
-        about=lambda wildcards: f"{SCENES[wildcards.scene]!r}: {len(SCENE_CHUNKS[wildcards.scene])} chunk(s)",
+        text=lambda wildcards: PLAN.scenes[wildcards.scene].to_yaml(),
+        about=lambda wildcards: PLAN.scene_about(wildcards.scene),
     shell:
         "printf '%s' {params.text:q} > {output} && echo {params.about:q} > {log}"
 
@@ -42,14 +42,15 @@ rule sweep:
     message:
         "sweep {params.about} on {resources.tasks} MPI ranks -> {output.chunk}"
     params:
-        scene=sweep_scene_text,
-        chunk=sweep_chunk,
-        about=sweep_about,
-    threads: RANKS
+        scene=lambda wildcards: PLAN.sweep_scene_text(wildcards.key),
+        chunk=lambda wildcards: PLAN.sweep_chunk(wildcards.key),
+        about=lambda wildcards: PLAN.sweep_about(wildcards.key),
+    threads: PLAN.ranks
     resources:
-        mpi=LAUNCHER,
-        tasks=RANKS,
+        mpi=PLAN.launcher,
+        tasks=PLAN.ranks,
     shell:
         "printf '%s' {params.scene:q} > {output.scene} && "
         "{resources.mpi} -n {resources.tasks} stickslip sweep {output.scene} --chunk {params.chunk} "
         "--out {output.chunk} --expect-ranks {resources.tasks} --progress log > {log} 2>&1"
+
