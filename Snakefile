@@ -8,7 +8,12 @@
 # config/README.md describes the config; workflow/rules/ holds the rules.
 
 
-configfile: "config/config.yaml"
+# The default config, unless config files are named on the command line (--configfile): they
+# then replace it rather than extend it (it would add the default scenes and their grid
+# overrides to any other config). --config KEY=VALUE extends the config in use.
+if not workflow.config_settings.configfiles:
+
+    configfile: "config/config.yaml"
 
 
 include: "workflow/rules/common.smk"

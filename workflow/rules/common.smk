@@ -2,7 +2,6 @@
 # every scene resolved, its chunks and their content keys, the targets), which the rules call.
 # No rules here (snakemake --lint wants functions and rules apart); the rules are thin calls of
 # the `stickslip` CLI.
-import copy
 import shutil
 from pathlib import Path
 
@@ -31,13 +30,6 @@ wildcard_constraints:
     key="[0-9a-f]{20}",
     figure="|".join(plan.FIGURES),
 
-
-# A config file named on the command line (--configfile) replaces config/config.yaml rather
-# than extending it: Snakemake merges them by default, which would add the default scenes and
-# their grid overrides to any other config. --config KEY=VALUE still extends the file in use.
-if workflow.config_settings.configfiles and not workflow.config_settings.replace_workflow_config:
-    config.clear()
-    config.update(copy.deepcopy(workflow.config_settings.overwrite_config))
 
 validate(config, "../schemas/config.schema.yaml", set_default=False)
 
