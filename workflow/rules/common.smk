@@ -45,15 +45,28 @@ except InputError as exc:
 
 RESULTS, LOGS, FORMATS = PLAN.results, PLAN.logs, PLAN.formats
 
+# A chunk file truncated or altered after it was written (a full disk, a failing disk or file
+# system) fails its content checksum. It is found here, read only (a dry run says what a run
+# would do), and moved aside as KEY.nc.corrupt by the checkpoint `quarantine` before a merge
+# that needs it, so that this very run computes it again (docs/reliability.md).
+CORRUPT = PLAN.corrupt_chunks(log=print if workflow.output_settings.dryrun else None) \
+    if workflow.is_main_process else set()
+
 
 def scene_chunks(wildcards):
+    """A scene's chunk files, once its corrupt ones are moved aside."""
+    for key in PLAN.scene_chunks[wildcards.scene]:
+        if key in CORRUPT:
+            checkpoints.quarantine.get(key=key)
     return PLAN.scene_chunk_paths(wildcards.scene)
 
 
-# A chunk file truncated or altered after it was written (a full disk, a failing disk or file
-# system) fails its content checksum: it is moved aside as KEY.nc.corrupt, so that this very run
-# computes it again (stickslip_core.atlas.quarantine_corrupt_chunks; docs/reliability.md). A dry
-# run (-n) only reports such files: it must leave the results directory as it found it.
-if workflow.is_main_process:
-    quarantine_corrupt_chunks([c.path for c in PLAN.chunks.values()], log=print,
-                              dry_run=bool(workflow.output_settings.dryrun))
+def quarantine(chunk, log):
+    """Move a corrupt chunk aside (atlas.quarantine_corrupt_chunks), saying so here and in `log`."""
+    with open(log, "w") as fh:
+
+        def say(msg):
+            print(msg)
+            print(msg, file=fh)
+
+        quarantine_corrupt_chunks([chunk], log=say)

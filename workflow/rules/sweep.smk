@@ -3,6 +3,7 @@
 
 localrules:
     scene,
+    quarantine,
 
 
 rule scene:
@@ -54,3 +55,16 @@ rule sweep:
         "{resources.mpi} -n {resources.tasks} stickslip sweep {output.scene} --chunk {params.chunk} "
         "--out {output.chunk} --expect-ranks {resources.tasks} --progress log > {log} 2>&1"
 
+
+checkpoint quarantine:
+    """A chunk file found corrupt when the workflow started, moved aside as KEY.nc.corrupt (kept
+    for inspection) before a merge that needs it. A checkpoint: once it has run, the merge's
+    chunks are looked at again, and the one now missing is swept again in this run."""
+    input:
+        chunk=f"{RESULTS}/chunks/{{key}}.nc",
+    output:
+        f"{RESULTS}/chunks/{{key}}.nc.corrupt",
+    log:
+        f"{LOGS}/quarantine/{{key}}.log",
+    run:
+        quarantine(input.chunk, log[0])
