@@ -209,6 +209,33 @@ def test_killed_run_resumes_computing_only_missing_chunks(tiny_run, tmp_path):
     assert differences(work / target, work_done / target) == []
 
 
+def test_a_corrupt_chunk_is_moved_aside_and_computed_again_in_the_same_run(tiny_run, tmp_path):
+    """A chunk file damaged after it was written (truncated) while its atlas is gone: a dry run
+    reports it and leaves it; the run moves it to KEY.nc.corrupt, sweeps that chunk alone again
+    and merges the same atlas, bit for bit."""
+    import shutil
+    from stickslip_core.atlas import differences
+    from stickslip_core.scene import load_scene
+    work_done, _ = tiny_run
+    work = tmp_path / "corrupt"
+    shutil.copytree(work_done, work, symlinks=True)
+    target = f"{RESULTS}/fig28/atlas.nc"
+    (work / target).unlink()
+    key = load_scene(work / RESULTS / "fig28" / "scene.yaml").chunk_key(1, 2)
+    victim = work / RESULTS / "chunks" / f"{key}.nc"
+    data = victim.read_bytes()
+    victim.write_bytes(data[: len(data) // 2])
+    out = "".join(snakemake(work, target, "-n").stdout)
+    assert f"{victim.name} is unusable; a real run moves it to {victim.name}.corrupt" in out, out[-3000:]
+    assert victim.stat().st_size == len(data) // 2 and not list(victim.parent.glob("*.corrupt"))
+    r = snakemake(work, target)
+    out = r.stdout + r.stderr
+    assert f"moved to {victim.name}.corrupt" in out, out[-3000:]
+    assert len(re.findall(r"Finished jobid: \d+ \(Rule: sweep\)", out)) == 1, out[-3000:]
+    assert (victim.parent / f"{victim.name}.corrupt").stat().st_size == len(data) // 2
+    assert differences(work / target, work_done / target) == []
+
+
 @pytest.fixture(scope="module")
 def dry_run(tmp_path_factory):
     """A dry run (commands printed) of one scene per kind of figure, plus a twin of one."""
