@@ -4,6 +4,7 @@ README.md ("Querying an atlas")."""
 import json
 import re
 import shlex
+import subprocess
 import tracemalloc
 from pathlib import Path
 
@@ -12,7 +13,7 @@ import pytest
 import xarray as xr
 
 from stickslip_core import __version__, open_atlas
-from stickslip_core.atlas import (STATUS, Catalogue, differences, format_summary, merge_chunks, poincare_points,
+from stickslip_core.atlas import (STATUS, Catalogue, differences, format_summary, git_commit, merge_chunks, poincare_points,
                                   summary, write_chunk)
 from stickslip_core.cli import main
 from stickslip_core.errors import InputError
@@ -304,3 +305,20 @@ def test_docs_querying_examples_run(tiny, tmp_path, monkeypatch, capsys):
     out = capsys.readouterr().out
     assert "chaotic points" in out and "points not ok" in out
     assert int(namespace["chaotic"].sum()) > 0            # the example has a non-empty chaotic subset
+
+
+def test_git_commit_is_read_from_a_branch_checkout_and_from_a_linked_worktree(tmp_path):
+    """The provenance commit comes from .git without a git process: a branch's ref file, and in
+    a linked worktree (whose .git is a file) the branch ref kept in the main repository."""
+    def git(*args, cwd=tmp_path / "repo"):
+        return subprocess.run(["git", *args], cwd=cwd, check=True, capture_output=True, text=True).stdout.strip()
+    (tmp_path / "repo").mkdir()
+    git("init", "-q", "-b", "main")
+    (tmp_path / "repo" / "f").write_text("x")
+    git("add", "f")
+    git("-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "c")
+    head = git("rev-parse", "HEAD")
+    assert git_commit(tmp_path / "repo") == head
+    git("worktree", "add", "-q", "-b", "side", str(tmp_path / "wt"))
+    assert (tmp_path / "wt" / ".git").is_file() and git_commit(tmp_path / "wt") == head
+    assert git_commit(tmp_path / "nothing") == ""

@@ -18,10 +18,11 @@ VOLATILE_ATTRS = ("history", "date_created", "mpi_size", "n_chunks", "chunk_keys
 CONVENTIONS = "CF-1.8"
 
 
-def git_commit():
-    """Commit of the checkout the package runs from (read from .git, no git process), or ''."""
+def git_commit(root=None):
+    """Commit of the checkout the package runs from, or of ``root`` (read from .git, no git
+    process; a linked worktree's branch too), or ''."""
     try:
-        root = Path(__file__).resolve().parents[2]       # the checkout above stickslip_core/atlas/
+        root = Path(root) if root else Path(__file__).resolve().parents[2]   # above stickslip_core/atlas/
         git = root / ".git"
         if git.is_file():       # a worktree: "gitdir: PATH"
             git = Path(git.read_text().split(":", 1)[1].strip())
@@ -29,6 +30,8 @@ def git_commit():
         if not head.startswith("ref:"):
             return head
         ref = head.split(":", 1)[1].strip()
+        if (git / "commondir").is_file():      # a worktree's branches live in the main repository
+            git = (git / (git / "commondir").read_text().strip()).resolve()
         if (git / ref).is_file():
             return (git / ref).read_text().strip()
         packed = git / "packed-refs"
