@@ -13,8 +13,8 @@ import pytest
 import xarray as xr
 
 from stickslip_core import __version__, open_atlas
-from stickslip_core.atlas import (STATUS, Catalogue, differences, format_summary, git_commit, merge_chunks, poincare_points,
-                                  summary, write_chunk)
+from stickslip_core.atlas import (STATUS, Catalogue, differences, format_summary, git_commit, merge_chunks,
+                                  poincare_points, summary, write_chunk)
 from stickslip_core.cli import main
 from stickslip_core.errors import InputError
 from stickslip_core.point import compute_point
