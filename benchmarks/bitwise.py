@@ -64,13 +64,15 @@ SPEED_CASES = {
 }
 
 
-def time_points(out):
-    """CPU seconds of each ``SPEED_CASES`` point in this process, after one warm-up call each."""
+def time_points(out, scale=1.0):
+    """CPU seconds of each ``SPEED_CASES`` point in this process (averaging time times ``scale``),
+    after one warm-up call each."""
     fig9 = _paper_module().case("fig05")
     x7 = (0.0, 0.0, 0.12, 0.0)
     res = {}
     for name, (system, params, method, kw) in SPEED_CASES.items():
-        s = Settings(method=method, section="y2dot=0:-", n_history=20, n_batches=10, **kw)
+        s = Settings(method=method, section="y2dot=0:-", n_history=20, n_batches=10,
+                     **dict(kw, time=kw["time"] * scale))
         args = (system, params or fig9.params, x7 if params else fig9.x0)
         compute_point(*args, replace(s, transient=1.0, time=2.0))
         c0 = time.process_time()
@@ -90,8 +92,8 @@ def speed(args):
             for label, src in (("before", tree), ("after", ROOT)):
                 out = work / f"{label}{r}.json"
                 env = dict(os.environ, PYTHONPATH=str(src), STICKSLIP_TREE=str(src))
-                subprocess.run([sys.executable, str(Path(__file__).resolve()), "time-points", str(out)], cwd=src,
-                               env=env, check=True)
+                subprocess.run([sys.executable, str(Path(__file__).resolve()), "time-points", str(out),
+                                "--scale", str(args.scale)], cwd=src, env=env, check=True)
                 runs[label].append(json.loads(out.read_text()))
         rows = []
         for name in SPEED_CASES:
@@ -282,8 +284,10 @@ def main(argv=None):
     sp = sub.add_parser("speed", help="time the kernels at REF and in the working tree, side by side")
     sp.add_argument("--before", required=True)
     sp.add_argument("--repeats", type=int, default=5)
+    sp.add_argument("--scale", type=float, default=1.0, help="multiply each case's averaging time")
     tp = sub.add_parser("time-points", help=argparse.SUPPRESS)
     tp.add_argument("out")
+    tp.add_argument("--scale", type=float, default=1.0)
     k = sub.add_parser("compare", help="compare two captures")
     k.add_argument("before")
     k.add_argument("after")
@@ -294,7 +298,7 @@ def main(argv=None):
     if args.cmd == "speed":
         return speed(args)
     if args.cmd == "time-points":
-        time_points(args.out)
+        time_points(args.out, args.scale)
         return 0
     if args.cmd == "compare":
         rows, ok = compare(args.before, args.after)
