@@ -3,15 +3,18 @@
 files with the expected columns, finite values where a run succeeded, the figures and the docs
 page. No timing is asserted (the machine is shared); the physics checks are those of the
 reference: our DP5 and SciPy's DOP853 at rtol 1e-13 agree, and every successful run of the
-default method is close to the reference.
+default method is close to the reference. Also: the registry of ``stickslip bench`` against the
+scripts in the tree, and its help.
 """
+import ast
 import csv
 import math
+import re
 
 import pytest
 
 from stickslip_core.cli import main
-from stickslip_core.cli.bench import benchmarks_dir
+from stickslip_core.cli.bench import SCRIPTS, benchmarks_dir, load, script_path, source_root
 
 pytestmark = pytest.mark.skipif(benchmarks_dir() is None, reason="benchmarks/ is not in this tree")
 
@@ -44,8 +47,7 @@ def outputs(tmp_path_factory):
 
 
 def test_point_csv(outputs):
-    from stickslip_core.cli.bench import load, scripts
-    point = load(scripts()["point"])
+    point = load(script_path("point"))
     d = outputs / "point"
     kern = _check_columns(d / "point_kernels.csv", point.KERNEL_FIELDS)
     for r in kern:
@@ -74,8 +76,7 @@ def test_point_csv(outputs):
 
 
 def test_work_precision_csv(outputs):
-    from stickslip_core.cli.bench import load, scripts
-    wp = load(scripts()["work-precision"])
+    wp = load(script_path("work-precision"))
     d = outputs / "wp"
     runs = _check_columns(d / "wp_runs.csv", wp.RUN_FIELDS)
     summ = _check_columns(d / "wp_summary.csv", wp.SUMMARY_FIELDS)
@@ -118,13 +119,58 @@ def test_cost_model_schedule_simulation_matches_the_closed_form():
     c / r points' time plus the start-up, and cores / r slots run them in waves, so the
     wall time is ceil(n_chunks / slots) x (c cost / r + start-up); one slow point makes its
     chunk end with it (list scheduling inside the chunk)."""
-    import sys
     import numpy as np
-    sys.path.insert(0, str(benchmarks_dir()))
-    import cost_model
+    cost_model = load(script_path("cost-model"))
     costs = np.ones(100)
     assert cost_model.simulate(costs, 10, 4, 0.5, ranks=2) == pytest.approx(5 * (10 / 2 + 0.5))
     assert cost_model.simulate(costs, 10, 2, 0.0, ranks=1) == pytest.approx(50.0)     # two 1-rank slots
     slow = costs.copy()
     slow[0] = 20.0          # first chunk: one rank takes the slow point, the other the 9 others
     assert cost_model.simulate(slow[:10], 10, 2, 0.0, ranks=2) == pytest.approx(20.0)
+
+
+# Modules of benchmarks/ that the scripts import and that are not run on their own.
+HELPERS = {"bench_common.py", "rule_2026_12.py"}
+
+
+def _has_main(path):
+    return any(isinstance(node, ast.FunctionDef) and node.name == "main" for node in ast.parse(path.read_text()).body)
+
+
+def test_the_registry_and_the_scripts_in_the_tree_agree():
+    """Every registered script exists and has a top-level ``main``; every script of benchmarks/
+    with one is registered (or is a helper listed above); subcommand names are the file names
+    with dashes."""
+    root = source_root()
+    for name, script in SCRIPTS.items():
+        path = root / script.path
+        assert path.is_file() and _has_main(path), name
+        assert name == path.stem.replace("_", "-"), name
+        assert script.summary and "\n" not in script.summary and "``" not in script.summary, name
+    registered = {root / s.path for s in SCRIPTS.values()}
+    for path in sorted(benchmarks_dir().glob("*.py")):
+        if path.name in HELPERS:
+            assert not _has_main(path), f"{path.name} has a main: register it in stickslip_core/cli/bench.py"
+        else:
+            assert path in registered, f"{path.name} is neither registered in stickslip_core/cli/bench.py nor a helper"
+
+
+def test_bench_help_is_plain_text(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["bench", "--help"])
+    assert exc.value.code == 0
+    text = capsys.readouterr().out
+    for markup in ("``", ":func:", ":class:", ":mod:", "**"):
+        assert markup not in text, markup
+    assert not re.search(r"^\s*\.\. ", text, re.M)          # no reStructuredText directive
+    flat = " ".join(text.split())
+    for name, script in SCRIPTS.items():
+        assert name in text and " ".join(script.summary.split()) in flat, name
+
+
+def test_bench_without_the_source_tree_is_a_one_line_error(tmp_path, monkeypatch, capsys):
+    monkeypatch.setenv("STICKSLIP_BENCHMARKS", str(tmp_path / "absent"))
+    assert main(["bench", "point", "--quick"]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1
+    assert "needs the source tree" in err and "STICKSLIP_BENCHMARKS" in err and str(tmp_path / "absent") in err

@@ -1,83 +1,125 @@
-"""``stickslip bench``: the benchmark scripts of ``benchmarks/`` as subcommands.
+"""``stickslip bench``: the benchmark scripts of the source tree as subcommands.
 
-``stickslip bench point`` runs ``benchmarks/point.py``, ``stickslip bench work-precision`` runs
-``benchmarks/work_precision.py``, and every other script there with a ``main`` function is a
-subcommand named after its file (underscores as dashes). The arguments after the subcommand go
-to the script unchanged (``stickslip bench point --help`` shows its own options).
+``SCRIPTS`` is the registry: each subcommand's script (a path relative to the repository root)
+and the one line of plain text its ``--help`` entry shows. The arguments after the subcommand go
+to the script unchanged (``stickslip bench point --help`` shows its own options). A script that
+is not in the table is not a subcommand: add it there (``tests/test_bench.py`` checks that the
+table and ``benchmarks/`` agree).
 
-The scripts live in the source tree, not in the installed package: the directory is
-``benchmarks/`` next to the package (an editable install or a checkout), or ``$STICKSLIP_BENCHMARKS``.
+The scripts are not part of the installed package; they are found in the source tree, the
+directory above the package (a checkout or an editable install), or in the tree whose
+``benchmarks/`` directory ``$STICKSLIP_BENCHMARKS`` names. The table is known without the tree,
+so ``--help`` lists every subcommand; running one without the tree is a one-line error.
 """
 import argparse
 import importlib.util
 import inspect
 import os
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import InputError
 
-_LEAD = {"point": "speed of one point against its error: kernels, time per point, SciPy at matched error, "
-                  "start-up",
-         "work-precision": "CPU time against lambda1 and Poincare error for every method and peer (SciPy, "
-                           "JiTCODE); --write-docs writes docs/performance.md"}
-_SKIP = {"bench_common"}
+
+@dataclass(frozen=True)
+class Script:
+    path: str           # relative to the repository root
+    summary: str        # one line of plain text for --help
+
+
+SCRIPTS = {
+    "basins": Script("benchmarks/basins.py",
+                     "basins of attraction: the matching thresholds, their cost, what the basin scenes show "
+                     "(docs/basins.md)"),
+    "bitwise": Script("benchmarks/bitwise.py",
+                      "bitwise before/after of the default run's atlases and the paper's points at two commits"),
+    "continuation": Script("benchmarks/continuation.py",
+                           "continuation of cycles against independent truth, and its cost (docs/continuation.md)"),
+    "cost-model": Script("benchmarks/cost_model.py",
+                         "from measured runs to the time of a 1000 x 1000 atlas on N cores (docs/cost_model.md)"),
+    "eps": Script("benchmarks/eps.py",
+                  "the smoothed law at eps = 1e1 .. 1e6 against the exact model (docs/eps.md)"),
+    "eps-convergence": Script("benchmarks/eps_convergence.py",
+                              "the eps from which smoothing agrees with dry friction, at two numerical settings"),
+    "exact": Script("benchmarks/exact.py",
+                    "wall time of the exact (Filippov) model against DP5 on the smoothed law"),
+    "faults": Script("benchmarks/faults.py",
+                     "fault injection, many trials each; --write-docs writes docs/reliability.md"),
+    "point": Script("benchmarks/point.py",
+                    "speed of one point against its error: kernels, time per point, SciPy at matched error, "
+                    "start-up"),
+    "regimes": Script("benchmarks/regimes.py",
+                      "the chaos map's label error against its cost on a long-run reference set "
+                      "(docs/regimes.md)"),
+    "scene-points": Script("benchmarks/scene_points.py",
+                           "CPU time per point of the default scenes, with lambda1 over 2000 time units"),
+    "softening": Script("benchmarks/softening.py",
+                        "evidence for reading beta2 > 0 as a hardening spring (docs/model.md)"),
+    "stiff": Script("benchmarks/stiff.py",
+                    "the stiff solvers and the DP5/Rodas5P switch against DP5 on sticking cases, at equal error"),
+    "sweep": Script("benchmarks/sweep.py",
+                    "MPI scaling, MPI and I/O overhead, merge memory of a sweep"),
+    "tangent-tol": Script("benchmarks/tangent_tol.py",
+                          "the tangent vectors' tolerance factor: cost, exponent error, trace identity"),
+    "work-precision": Script("benchmarks/work_precision.py",
+                             "CPU time against lambda1 and Poincare error for every method and peer (SciPy, "
+                             "JiTCODE); --write-docs writes docs/performance.md"),
+}
+
+DESCRIPTION = ("Run a benchmark script of the source tree (benchmarks/). The "
+               "arguments after its name go to the script unchanged: 'stickslip bench point --help' shows the "
+               "script's own options. The scripts are not installed with the package: they are found in the "
+               "checkout the package is imported from, or in the tree whose benchmarks/ directory "
+               "$STICKSLIP_BENCHMARKS names.")
 
 
 def benchmarks_dir():
+    """The source tree's ``benchmarks/`` directory, or None where there is none."""
     env = os.environ.get("STICKSLIP_BENCHMARKS")
     d = Path(env) if env else Path(__file__).resolve().parents[2] / "benchmarks"
     return d if d.is_dir() else None
 
 
-def scripts():
-    """name -> path of every benchmark script with a top-level ``def main(``."""
+def source_root():
+    """The repository root the registry's paths are relative to (the parent of
+    ``benchmarks_dir()``), or None."""
     d = benchmarks_dir()
-    out = {}
-    if d is None:
-        return out
-    for path in sorted(d.glob("*.py")):
-        if path.stem.startswith("_") or path.stem in _SKIP:
-            continue
-        try:
-            text = path.read_text()
-        except OSError:
-            continue
-        if "\ndef main(" in text:
-            out[path.stem.replace("_", "-")] = path
-    return out
+    return d.parent if d is not None else None
 
 
-def _summary(path):
-    try:
-        doc = path.read_text().split('"""')[1]
-    except (OSError, IndexError):
-        return ""
-    return doc.strip().splitlines()[0] if doc.strip() else ""
+def script_path(name):
+    """The path of subcommand ``name``'s script; ``InputError`` when the name is not registered,
+    the source tree is not there, or the script is missing from it."""
+    if name not in SCRIPTS:
+        raise InputError("bench", f"unknown benchmark {name!r}", ", ".join(SCRIPTS))
+    root = source_root()
+    if root is None:
+        where = os.environ.get("STICKSLIP_BENCHMARKS") or Path(__file__).resolve().parents[2] / "benchmarks"
+        raise InputError("bench", f"benchmark {name!r} needs the source tree, and there is no benchmarks/ "
+                                  f"directory at {where}: the scripts are not installed with the package; run "
+                                  "it from a checkout (or an editable install), or set STICKSLIP_BENCHMARKS to "
+                                  "a checkout's benchmarks/ directory")
+    path = root / SCRIPTS[name].path
+    if not path.is_file():
+        raise InputError("bench", f"benchmark {name!r}: {SCRIPTS[name].path} is not in the source tree at {root}")
+    return path
 
 
 def add_parser(sub):
     p = sub.add_parser("bench", help="benchmarks: speed against error (point, work-precision, ...)",
-                       description=__doc__.split("\n\n")[0] + " " + __doc__.split("\n\n")[1])
+                       description=DESCRIPTION)
     bsub = p.add_subparsers(dest="bench", metavar="BENCHMARK")
     bsub.required = True
-    found = scripts()
-    for name in ("point", "work-precision"):
-        found.setdefault(name, None)
-    for name, path in found.items():
+    for name, script in SCRIPTS.items():
         # prefix_chars "+": every argument after the name, "--help" included, is the script's
-        b = bsub.add_parser(name, add_help=False, prefix_chars="+",
-                            help=_LEAD.get(name) or (_summary(path) if path else ""))
+        b = bsub.add_parser(name, add_help=False, prefix_chars="+", help=script.summary)
         b.add_argument("script_args", nargs=argparse.REMAINDER, help="arguments of the script (--help for its own)")
     return p
 
 
 def run(args):
-    path = scripts().get(args.bench)
-    if path is None:
-        raise InputError("bench", f"benchmark {args.bench!r} not found: the scripts live in the source tree "
-                                  f"(benchmarks/ next to the package, or $STICKSLIP_BENCHMARKS)",
-                         ", ".join(scripts()) or "a checkout with benchmarks/")
+    path = script_path(args.bench)
     module = load(path)
     argv = list(args.script_args)
     if inspect.signature(module.main).parameters:
@@ -91,7 +133,7 @@ def run(args):
 
 
 def load(path):
-    """Import a benchmark script by path (its directory first on sys.path, for its helpers)."""
+    """Import a script by path (its directory first on sys.path, for its helpers)."""
     d = str(Path(path).parent)
     if d not in sys.path:
         sys.path.insert(0, d)
@@ -101,5 +143,9 @@ def load(path):
     spec = importlib.util.spec_from_file_location(name, path)
     module = importlib.util.module_from_spec(spec)
     sys.modules[name] = module
-    spec.loader.exec_module(module)
+    try:
+        spec.loader.exec_module(module)
+    except BaseException:
+        del sys.modules[name]           # not a half-imported module for the next caller
+        raise
     return module
