@@ -142,12 +142,14 @@ def _point_record(res):
 
 
 def _paper_module():
-    """The paper's cases: a package module before the reproduction scripts moved out of it."""
-    try:
-        import stickslip_core.paper as paper
-    except ImportError:
-        sys.path.insert(0, str(Path(os.environ.get("STICKSLIP_TREE", ROOT)) / "reproduce"))
+    """The paper's cases: the tree's ``reproduce/paper.py``, or in a tree from before it moved
+    there, the package module ``stickslip_core.paper``."""
+    reproduce = Path(os.environ.get("STICKSLIP_TREE", ROOT)) / "reproduce"
+    if (reproduce / "paper.py").is_file():
+        sys.path.insert(0, str(reproduce))
         import paper
+    else:
+        import stickslip_core.paper as paper
     return paper
 
 

@@ -49,6 +49,7 @@ import csv
 import math
 import os
 import platform
+import sys
 import time
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -57,12 +58,13 @@ import numpy as np
 
 from stickslip_core.integrators import METHODS
 from stickslip_core.orbit import resolve_method
-from stickslip_core.paper import case as paper_case
 from stickslip_core.point import compute_point
 from stickslip_core.settings import Settings
 from stickslip_core.systems import get_system
 
 ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "reproduce"))
+from paper import case as paper_case  # noqa: E402  reproduce/paper.py: the captions as data
 EPS = (1e1, 1e2, 1e3, 1e4, 1e5, 1e6)
 STIFF = "rodas5p" if "rodas5p" in METHODS else "ros34pw2"
 N_SECTION = 1000            # section points compared per run

@@ -9,6 +9,7 @@ escapes (|x| > 1e4) and how large the hardening orbit stays. Prints a table, wri
 """
 import argparse
 import csv
+import sys
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -16,8 +17,10 @@ from pathlib import Path
 import numpy as np
 
 from stickslip_core.orbit import run_orbit
-from stickslip_core.paper import CASES
 from stickslip_core.settings import Settings
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "reproduce"))
+from paper import CASES  # noqa: E402  reproduce/paper.py: the captions as data
 
 SCENES = {  # SPEC's bifurcation families at one parameter value each
     "fig12 (xi2=1.2)": (dict(gamma=2.03, beta=21, v0=0.2, alpha0=0.0045, alpha1=0.01, alpha2=0.19, beta1=0.12,

@@ -2,7 +2,7 @@
 
 Cases (``CASES``): Lorenz (sigma = 16, r = 40, b = 4); the paper's chaotic (Figs. 5/9),
 periodic (Fig. 20), quasi-periodic (Fig. 24) and sticking (Fig. 7, stick-slip chaos) points
-with the captions' parameters (``stickslip_core.paper.CASES``); and one point of each
+with the captions' parameters (``CASES`` of ``reproduce/paper.py``); and one point of each
 bifurcation family of the scene table, the middle of its swept range (``config/scenes``:
 Fig. 12(b) at xi2 = 1.2, Fig. 27 at gamma = 0.3, Fig. 28 at gamma = 0.2), all at eps = 1e3.
 
@@ -65,6 +65,8 @@ from stickslip_core.systems import get_system  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
+sys.path.insert(0, str(ROOT / "reproduce"))
+import paper  # noqa: E402  reproduce/paper.py: the captions as data
 OUT = HERE / "out"
 DOCS = ROOT / "docs"
 
@@ -94,7 +96,6 @@ SUMMARY_FIELDS = ("case", "label", "horizon", "lambda1_ref", "floor_lambda1", "f
 # Cases
 
 def _paper(name):
-    from stickslip_core import paper
     c = paper.case(name)
     return dict(params=dict(c.params), x0=tuple(c.x0), section=c.section)
 

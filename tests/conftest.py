@@ -2,6 +2,8 @@ import os
 
 import pytest
 
+from stickslip_core.cli.bench import load, script_path, source_root
+
 EXTENSIVE = bool(os.environ.get("STICKSLIP_EXTENSIVE"))
 
 
@@ -13,3 +15,12 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         if "extensive" in item.keywords:
             item.add_marker(skip)
+
+
+@pytest.fixture(scope="session")
+def paper():
+    """``reproduce/paper.py``, the paper's captions as data (a script of the source tree, not a
+    module of the package), imported as ``stickslip bench paper`` imports it."""
+    if source_root() is None:
+        pytest.skip("the source tree (benchmarks/, reproduce/) is not here")
+    return load(script_path("paper"))

@@ -406,8 +406,7 @@ settings: {method: dp5, rtol: 1.0e-7, atol: 1.0e-9, transient: 20, time: 60, n_h
     assert title.startswith("tiny_follow: ") and r"$\varepsilon$=100" in title
 
 
-def test_paper_cases_are_valid_points_and_their_sections_follow_the_papers_rule():
-    from stickslip_core import paper
+def test_paper_cases_are_valid_points_and_their_sections_follow_the_papers_rule(paper):
     from stickslip_core.systems import get_system
     system = get_system("stickslip")
     numbers = sorted(f.number for c in paper.CASES for f in c.figures)
@@ -423,10 +422,9 @@ def test_paper_cases_are_valid_points_and_their_sections_follow_the_papers_rule(
     assert paper.case("fig18").other_section == "y1dot=0:-" and paper.case("fig18").section == "y2dot=0:-"
 
 
-def test_paper_differences_name_the_violated_identities():
+def test_paper_differences_name_the_violated_identities(paper):
     from types import SimpleNamespace
 
-    from stickslip_core import paper
     fig = paper.case("fig15").figures[0]          # printed 0.23, -0.01, -0.15, -0.28: no zero, sum -0.21
     res = SimpleNamespace(exponents=np.array([0.05, 0.0, -0.1, -0.3]), exponents_stderr=np.full(4, 0.001),
                           regime="chaotic", period=0, transversally_unstable=False, status="ok", message="",

@@ -1,4 +1,4 @@
-"""``stickslip bench``: the benchmark scripts of the source tree as subcommands.
+"""``stickslip bench``: the benchmark and reproduction scripts of the source tree as subcommands.
 
 ``SCRIPTS`` is the registry: each subcommand's script (a path relative to the repository root)
 and the one line of plain text its ``--help`` entry shows. The arguments after the subcommand go
@@ -46,6 +46,8 @@ SCRIPTS = {
                     "wall time of the exact (Filippov) model against DP5 on the smoothed law"),
     "faults": Script("benchmarks/faults.py",
                      "fault injection, many trials each; --write-docs writes docs/reliability.md"),
+    "paper": Script("reproduce/paper.py",
+                    "the paper's point figures recomputed: figures and docs/paper.md (--out docs)"),
     "point": Script("benchmarks/point.py",
                     "speed of one point against its error: kernels, time per point, SciPy at matched error, "
                     "start-up"),
@@ -67,7 +69,7 @@ SCRIPTS = {
                              "JiTCODE); --write-docs writes docs/performance.md"),
 }
 
-DESCRIPTION = ("Run a benchmark script of the source tree (benchmarks/). The "
+DESCRIPTION = ("Run a benchmark or reproduction script of the source tree (benchmarks/, reproduce/). The "
                "arguments after its name go to the script unchanged: 'stickslip bench point --help' shows the "
                "script's own options. The scripts are not installed with the package: they are found in the "
                "checkout the package is imported from, or in the tree whose benchmarks/ directory "
@@ -107,7 +109,7 @@ def script_path(name):
 
 
 def add_parser(sub):
-    p = sub.add_parser("bench", help="benchmarks: speed against error (point, work-precision, ...)",
+    p = sub.add_parser("bench", help="benchmarks and reproduction scripts (point, work-precision, paper, ...)",
                        description=DESCRIPTION)
     bsub = p.add_subparsers(dest="bench", metavar="BENCHMARK")
     bsub.required = True
