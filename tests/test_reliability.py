@@ -1,9 +1,10 @@
 """Reliability under faults: a rank killed in the middle of a chunk, a killed workflow, damaged
 chunk files, a full disk, HDF5 file locks, numerical failures inside a sweep.
 
-The faults are injected by the functions of benchmarks/faults.py (which repeats them many times
-and writes docs/reliability.md); here a few trials each. Independent truth: the chunk or atlas
-that the same scene gives when nothing goes wrong, compared bitwise (``atlas.differences``).
+The faults are injected by the functions of tests/harness/faults.py (which benchmarks/faults.py
+repeats many times to write docs/reliability.md); here a few trials each. Independent truth: the
+chunk or atlas that the same scene gives when nothing goes wrong, compared bitwise
+(``atlas.differences``).
 """
 import errno
 import os
@@ -12,21 +13,17 @@ import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "benchmarks"))
-import faults  # noqa: E402
-
-from stickslip_core.atlas import (check_atlas, merge_chunks, open_atlas, quarantine_corrupt_chunks,  # noqa: E402
+from harness import faults
+from stickslip_core.atlas import (check_atlas, merge_chunks, open_atlas, quarantine_corrupt_chunks,
                                   remove_stale_tmp, verify_chunk)
-from stickslip_core.errors import InputError  # noqa: E402
-from stickslip_core.scene import Scene, load_scene  # noqa: E402
-from stickslip_core.sweep import PeerWatchdog, SerialComm, process_start, run_chunk  # noqa: E402
+from stickslip_core.errors import InputError
+from stickslip_core.scene import Scene, load_scene
+from stickslip_core.sweep import PeerWatchdog, SerialComm, process_start, run_chunk
 
 pytestmark = pytest.mark.timeout(600)
 EXTENSIVE = pytest.mark.skipif(not os.environ.get("STICKSLIP_EXTENSIVE"), reason="set STICKSLIP_EXTENSIVE=1")
@@ -232,7 +229,7 @@ def test_damaged_chunks_are_refused_by_name_and_intact_ones_merge(chunks, tmp_pa
 
 
 def test_merge_refuses_a_random_byte_flip_or_is_unharmed(chunks, tmp_path):
-    """Random damage of many kinds (benchmarks/faults.py: corrupt_chunk_trial): never a silent
+    """Random damage of many kinds (harness/faults.py: corrupt_chunk_trial): never a silent
     wrong atlas, never another exception."""
     d, paths, ref = chunks
     rng = random.Random(3)
