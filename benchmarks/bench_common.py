@@ -18,6 +18,10 @@
 Every peer gets our compiled kernels (``systems.kernels.rhs``/``jac`` through numba) or, for
 JiTCODE, its own generated C code, so the comparison is between integrators, not between
 Python and compiled right-hand sides.
+
+Import it as ``bench_common`` (its directory on ``sys.path``), never under another module
+name: numba's on-disk cache of its kernels records the module name, and a kernel cached under
+one name fails to load under the other.
 """
 import math
 import os
@@ -31,14 +35,15 @@ import stickslip_core  # noqa: F401,E402  first: it points numba's cache at a di
 import numba as nb  # noqa: E402
 import numpy as np  # noqa: E402
 
-from stickslip_core.integrators import METHODS, layout as L
+from stickslip_core.integrators import METHODS, SCHEMES, layout as L
 from stickslip_core.lyapunov import exponents_from_run
 from stickslip_core.orbit import initial_frame, run_orbit, stiffness_ratio
 from stickslip_core.sections import Section
 from stickslip_core.settings import Settings
 from stickslip_core.systems import REGISTRY, get_system
 from stickslip_core.systems import kernels as sysk
-from stickslip_core.integrators.control import error_norm, pi_factor
+from stickslip_core.integrators.control import error_norm, pi_factor, predictive_factor
+from stickslip_core.integrators.driver import euler_probe, starting_step
 from stickslip_core.integrators.variational import tangent_rhs
 
 # Renormalisation interval of the peers' single tangent vector, in time units. With one vector
@@ -825,43 +830,60 @@ def machine_note():
 # ---------------------------------------------------------------------------------------------
 # A lean DP5 loop: what a step costs without the driver's extras
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def _lean_F(sid, p, z, n, m, out, J):
-    sysk.rhs(sid, z[:n], p, out[:n])
-    if m > 0:
-        sysk.jac(sid, z[:n], p, J)
-        tangent_rhs(J, z, n, m, out)
+    """F(z) on the state and the tangent vectors: f alone for m = 0, else f and J together
+    (``rhs_jac``) and the products J v_k, as the driver's ``extended_rhs`` (less the trace)."""
+    if m == 0:
+        sysk.rhs(sid, z, p, out)
+        return
+    sysk.rhs_jac(sid, z, p, out, J)
+    tangent_rhs(J, z, n, m, out)
 
 
 @nb.njit(cache=True)
-def _lean_dp5(sid, x0, p, m, T, rtol, atol, rtol_t, hmax, A, b, e):
-    """The least an adaptive DP5 with m tangent vectors must do per step: 6 new stages
-    (FSAL), stage sums ordered for vectorisation, the error norm over state and tangent
-    vectors, the PI controller of ``integrators.control``, normalisation of the tangent vectors
-    (modified Gram-Schmidt) after each accepted step. No sections, stick times, divergence or
-    segment bookkeeping. Returns (attempted steps, sum of log r_11)."""
-    n = x0.size
-    N = n * (1 + m)
+def _lean_dp5(sid, z0, p, m, T, rtol, atol, rtol_t, hmax, A, b, e, q):
+    """The least an adaptive DP5 with m tangent vectors must do per step, and the same
+    arithmetic as ``integrators.driver.advance`` with method dp5 and no section, in the same
+    order (``tests/test_bench.py`` checks steps, logs and final state bitwise): Hairer's
+    starting step, 6 new stages (FSAL), the stage sums, the error norm over state and tangent
+    vectors, the PI and predictive factors of ``integrators.control``, the last step cut to end
+    at T, modified Gram-Schmidt on the tangent vectors after each accepted step. Not done: the
+    divergence integral, sections, stick times, segments, status checks (escape, non-finite
+    values, max_steps, step underflow). z0: state and m tangent vectors, n (1 + m) values.
+    Returns (attempted steps, sum of log r_11, final z). The loop is compiled as the driver's
+    is, without reference counting (``_lean_loop``); this allocates its arrays."""
+    N = z0.size
+    n = N // (1 + m)
+    z = z0.copy()
+    K = np.empty((b.size + 1, N))
+    steps, logs = _lean_loop(sid, z, p, m, n, T, rtol, atol, rtol_t, hmax, A, b, e, q, K, np.empty(N), np.empty(N),
+                             np.empty(N), np.empty((n, n)))
+    return steps, logs, z
+
+
+@nb.njit(cache=True, _nrt=False)
+def _lean_loop(sid, z, p, m, n, T, rtol, atol, rtol_t, hmax, A, b, e, q, K, zt, zn, err, J):
+    """The loop of ``_lean_dp5`` on its work arrays; z is advanced in place."""
+    N = z.size
     s = b.size
-    z = np.zeros(N)
-    z[:n] = x0
-    for k in range(m):
-        z[n + k * n + k % n] = 1.0
-    K = np.empty((s + 1, N))
-    zt = np.empty(N)
-    zn = np.empty(N)
-    err = np.empty(N)
-    J = np.empty((n, n))
     _lean_F(sid, p, z, n, m, K[0], J)
-    h, t, err_old, steps, logs = 1e-3, 0.0, 1e-4, 0, 0.0
-    q = 5.0
+    h0, d1 = euler_probe(z, K[0], n, rtol, atol, hmax, zt)
+    if h0 > 0.0:
+        sysk.rhs(sid, zt[:n], p, err[:n])
+        h = starting_step(z, K[0], err[:n], h0, d1, n, q, rtol, atol, hmax)
+    else:
+        h = min(1e-6, hmax)
+    t, err_old, h_acc, err_acc, steps, logs = 0.0, 1e-4, 0.0, 0.0, 0, 0.0
     while t < T:
-        h = min(h, hmax, T - t)
+        h = min(h, hmax)
+        final = h >= T - t
+        h_try = T - t if final else h
         for i in range(1, s):
             for r in range(N):
                 zt[r] = z[r]
             for j in range(i):
-                c = h * A[i, j]
+                c = h_try * A[i, j]
                 if c != 0.0:
                     for r in range(N):
                         zt[r] += c * K[j, r]
@@ -870,25 +892,27 @@ def _lean_dp5(sid, x0, p, m, T, rtol, atol, rtol_t, hmax, A, b, e):
             zn[r] = z[r]
             err[r] = 0.0
         for j in range(s):
-            c = h * b[j]
-            if c != 0.0:
-                for r in range(N):
-                    zn[r] += c * K[j, r]
+            c = h_try * b[j]
+            for r in range(N):
+                zn[r] += c * K[j, r]
         _lean_F(sid, p, zn, n, m, K[s], J)
         for j in range(s + 1):
-            c = h * e[j]
-            if c != 0.0:
-                for r in range(N):
-                    err[r] += c * K[j, r]
+            c = h_try * e[j]
+            for r in range(N):
+                err[r] += c * K[j, r]
         steps += 1
         en = error_norm(err, z, zn, N, rtol, atol, n, rtol_t)
         accepted = en <= 1.0
         fac = pi_factor(en, err_old, q, accepted)
         if not accepted:
-            h *= fac
+            h = h_try * fac
             continue
+        if h_acc > 0.0:
+            fac = min(fac, predictive_factor(en, err_acc, h_try, h_acc, q))
+        h_acc = h_try
+        err_acc = max(en, 1e-2)
         err_old = max(en, 1e-4)
-        t += h
+        t = T if final else t + h_try
         for r in range(N):
             z[r] = zn[r]
             K[0, r] = K[s, r]
@@ -911,22 +935,38 @@ def _lean_dp5(sid, x0, p, m, T, rtol, atol, rtol_t, hmax, A, b, e):
                 for i in range(n):
                     z[bk + i] /= rr
             tangent_rhs(J, z, n, m, K[0])
-        h *= fac
+        h = h_try * fac if not final else max(h, h_try * fac)
     return steps, logs
+
+
+def lean_dp5_start(system_name, params=None, x0=None, m=1):
+    """(sid, z0, p) of ``_lean_dp5`` for a system: the state and the start frame of the tangent
+    vectors that ``orbit.Stepper`` gives the driver (``orbit.initial_frame``)."""
+    sysm = get_system(system_name)
+    p = sysm.param_vector(sysm.params(params))
+    x = sysm.initial_state(x0)
+    n = sysm.dim
+    z0 = np.zeros(n * (1 + m))
+    z0[:n] = x
+    if m:
+        z0[n:] = initial_frame(n, m).T.ravel()
+    return sysm.sid, z0, p
+
+
+def lean_dp5(system_name, params=None, x0=None, m=1, T=100.0, rtol=1e-8, atol=1e-10, hmax=0.1):
+    """One run of ``_lean_dp5`` from 0 to T: (attempted steps, sum of log r_11, final z)."""
+    sid, z0, p = lean_dp5_start(system_name, params, x0, m)
+    dp5 = SCHEMES["dp5"]
+    return _lean_dp5(sid, z0, p, m, T, rtol, atol, rtol * Settings().tangent_tol_factor, hmax, dp5.A, dp5.b, dp5.e,
+                     dp5.q)
 
 
 def lean_dp5_ns(system_name, params=None, x0=None, m=1, T=100.0, rtol=1e-8, atol=1e-10, hmax=0.1, repeats=3):
     """CPU ns per attempted step of ``_lean_dp5`` (the least of ``repeats``), and its steps."""
-    from stickslip_core.integrators.tableaus import DP5
-    sysm = get_system(system_name)
-    p = sysm.param_vector(sysm.params(params))
-    x = sysm.initial_state(x0)
-    A, b, e = np.ascontiguousarray(DP5.A), np.ascontiguousarray(DP5.b), np.ascontiguousarray(DP5.e)
-    rtol_t = rtol * Settings().tangent_tol_factor
-    _lean_dp5(sysm.sid, x, p, m, 0.01, rtol, atol, rtol_t, hmax, A, b, e)
+    lean_dp5(system_name, params, x0, m, 0.01, rtol, atol, hmax)
     best, steps = math.inf, 0
     for _ in range(repeats):
         c0 = time.process_time()
-        steps, _ = _lean_dp5(sysm.sid, x, p, m, T, rtol, atol, rtol_t, hmax, A, b, e)
+        steps, _, _ = lean_dp5(system_name, params, x0, m, T, rtol, atol, hmax)
         best = min(best, time.process_time() - c0)
     return best / max(steps, 1) * 1e9, steps

@@ -9,10 +9,11 @@ A. **Kernels.** Nanoseconds per RHS and per Jacobian evaluation (a tight numba l
    independent (throughput) and chained (each input depending on the previous output, as the
    stages of a step do: latency); the arithmetic of one DP5 step without its evaluations
    (stage sums, error norm, copies) in the driver's loop order and in a vectorisable one; a
-   lean DP5 loop (``bench_common._lean_dp5``: the same method, controller and tangent-vector
-   normalisation, nothing else); and the measured CPU time per DP5 step in the driver with
-   m = 0, 1, 4 tangent vectors (3 for Lorenz). A DP5 step makes 6 new evaluations (FSAL), so
-   its bare cost is 6 stages; the floor is step <= 1.5 x bare.
+   lean DP5 loop (``bench_common._lean_dp5``: the driver's DP5 steps to the last bit, tested in
+   ``tests/test_bench.py``, without sections, stick times, divergence integral and segments);
+   and the measured CPU time per DP5 step in the driver with m = 0, 1, 4 tangent vectors (3 for
+   Lorenz). A DP5 step makes 6 new evaluations (FSAL), so its bare cost is 6 stages; the floor
+   is step <= 1.5 x bare.
 B. **Time per point** at the default settings (``stickslip point``: transient 500, time 2000,
    rtol 1e-8, atol 1e-10) for every adaptive method of ``integrators.METHODS`` (and the exact
    model where it applies), for the state alone and with 1 and 4 tangent vectors; steps/s.

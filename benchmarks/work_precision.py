@@ -555,7 +555,7 @@ def _why_text(summaries, rows, point_dir):
                 f"{lz['step_over_lean']:.2f}x (Lorenz) and {ss['step_over_lean']:.2f}x (stick-slip) of the lean "
                 "loop of the same method, so its own extras (sections, stick times, the divergence integral, "
                 "segment bookkeeping) are small. The lean loop is 6 stages + RK arithmetic + a rest of "
-                f"{rest(lz):.0f} ns (Lorenz) and {rest(ss):.0f} ns (stick-slip): the controller's two powers, the "
+                f"{rest(lz):.0f} ns (Lorenz) and {rest(ss):.0f} ns (stick-slip): the controller's factors, the "
                 "tangent vector's norm, logarithm and division, the product J v for the next step. Even with "
                 "the arithmetic vectorised a step costs at least "
                 f"{least(lz):.2f}x (Lorenz) and {least(ss):.2f}x (stick-slip) of its evaluations"
@@ -613,8 +613,9 @@ def _point_section(point_dir):
          "latency a step's stages pay, each needing the one before); `6 stages` / `6 chained` is the bare cost of "
          "a DP5 step (FSAL: 6 new stages per step); `RK arith` is the rest of a step's arithmetic (stage sums, "
          "error norm, copies) in the loop order of `integrators/erk.py`, `arith (vec)` the same in the "
-         "vectorisable order (stage outer, component inner); `lean DP5 step` a minimal adaptive DP5 with the "
-         "same controller and tangent-vector normalisation and nothing else (`bench_common._lean_dp5`); "
+         "vectorisable order (stage outer, component inner); `lean DP5 step` a minimal adaptive DP5 that takes "
+         "the driver's steps to the last bit, without its sections, stick times, divergence integral and "
+         "segments (`bench_common._lean_dp5`, checked bitwise by `tests/test_bench.py`); "
          "`driver step` the measured CPU time per attempted DP5 step of `integrators/driver.py`.", "",
          bc.table(kern, _kernel_columns(), markdown=True), "",
          "Time per point at the default settings (transient 500, time 2000, rtol 1e-8, atol 1e-10), CPU s:", "",

@@ -174,3 +174,40 @@ def test_bench_without_the_source_tree_is_a_one_line_error(tmp_path, monkeypatch
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1
     assert "needs the source tree" in err and "STICKSLIP_BENCHMARKS" in err and str(tmp_path / "absent") in err
+
+
+# (system, paper case or None for the system's defaults, m, T, rtol): each with rejected steps
+LEAN_CASES = [("stickslip", None, 0, 20.0, 1e-8), ("stickslip", None, 4, 5.0, 1e-8),
+              ("stickslip", "fig07", 1, 2.0, 1e-8), ("lorenz", None, 1, 10.0, 1e-6), ("lorenz", None, 3, 5.0, 1e-8)]
+
+
+@pytest.mark.parametrize("system,case,m,T,rtol", LEAN_CASES)
+def test_the_lean_dp5_loop_is_bitwise_the_driver(system, case, m, T, rtol, paper):
+    """benchmarks/bench_common._lean_dp5, the plain DP5 loop the point and work-precision
+    benchmarks time the driver against, takes the driver's steps to the last bit
+    (``orbit.Stepper``, i.e. ``driver.advance`` with method dp5, no section, one segment): the
+    same attempted steps, sum of log r_11 and final state and tangent vectors, on slip-only
+    and sticking orbits (fig07: the tangent tolerance's cap at work) and through rejected
+    steps. Otherwise "driver step / lean step" would compare two different integrations."""
+    import numpy as np
+
+    from stickslip_core.integrators import layout as L
+    from stickslip_core.orbit import Stepper
+    from stickslip_core.settings import Settings
+    from stickslip_core.systems import get_system
+    # bench_common as the benchmarks import it, by its own name: numba's cache records the module of
+    # a compiled function, and the same file cached under another name fails to load in the next run
+    bc = load(script_path("point")).bc
+    sysm = get_system(system)
+    params = sysm.params(paper.case(case).params if case else None)
+    x0 = paper.case(case).x0 if case else None
+    s = Settings(method="dp5", exponents=m, rtol=rtol, atol=rtol / 100).validated()
+    st = Stepper(sysm, params, sysm.initial_state(x0), s, "dp5", m, section=None)
+    code, t = st.step_to(0.0, T, True)
+    assert code == L.OK and t == T
+    steps, logs, z = bc.lean_dp5(system, params, x0, m, T=T, rtol=s.rtol, atol=s.atol, hmax=s.h_max)
+    n = sysm.dim
+    assert steps == st.stats[L.N_STEPS] and st.stats[L.N_REJECTED] > 0
+    assert z.tobytes() == st.z[:n * (1 + m)].tobytes()
+    if m:
+        assert np.float64(logs).tobytes() == np.float64(st.acc[L.ACC_LOG0]).tobytes()
