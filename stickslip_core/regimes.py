@@ -10,13 +10,12 @@ The codes are the atlas's CF flag values. At each checkpoint of the averaging (`
 2. ``periodic`` only for a cycle confirmed by Newton on the return map (``cycles``): stable and
    approached by the orbit, or a saddle that the orbit stays on (the symmetric-subspace cycles
    of the paper's Figs. 3, 6, 10: ``transversally_unstable``, not chaos, whatever lambda1 says).
-3. ``chaotic`` once lambda1's lower confidence bound is above the floor over the whole window and over its recent
-   half (a chaotic transient that ends in a cycle fails the second; ``hyperchaotic``: lambda2's
-   bound too). The
-   bounds are mean -+ t s, s the batch-means standard error (Flyvbjerg & Petersen 1989) and t
-   Student's quantile with n_batches - 1 degrees of freedom.
-   No absolute band decides: an exponent many standard errors above zero is positive however
-   small; the floor can only leave a point undetermined.
+3. ``chaotic`` once lambda1's lower confidence bound is above the floor over the whole window
+   and over its recent half (a chaotic transient that ends in a cycle fails the second;
+   ``hyperchaotic``: lambda2's bound too). The bounds are mean -+ t s, s the batch-means
+   standard error (Flyvbjerg & Petersen 1989) and t Student's quantile with n_batches - 1
+   degrees of freedom. No absolute band decides: an exponent many standard errors above zero
+   is positive however small; the floor can only leave a point undetermined.
 4. ``quasi_periodic`` once the weighted Birkhoff average of the orbit converges at the rate only
    quasi-periodic motion gives (``birkhoff_digits``, Das, Saiki, Sander & Yorke 2017), or
    converges less far while the 0-1 test finds the motion regular (``zero_one_k``, Gottwald &

@@ -17,11 +17,11 @@ INT_LIMITS = {"exponents": 64, "max_steps": 2 ** 63 - 1, "max_poincare": 10 ** 8
 
 @dataclass(frozen=True)
 class Settings:
-    method: str = "auto"          # auto: the stiff solver where the smoothed law is stiff, else dp5;
+    method: str = "auto"          # auto: switch on the friction models, else dp5 (orbit.resolve_method);
     #                               switch: dp5 or rodas5p per step (driver._stiffness_switch)
     rtol: float = 1e-8
     atol: float = 1e-10
-    h: float = 1e-4               # fixed step of rk4 (and first step of the adaptive methods if > 0 there)
+    h: float = 1e-4               # fixed step of rk4 (the adaptive methods choose their first step)
     h_max: float = 0.1            # largest step: keeps sections and stick times resolved
     transient: float = 500.0      # discarded first
     time: float = 2000.0          # averaging and recording time after the transient
@@ -77,8 +77,8 @@ class Settings:
         return self
 
     def to_dict(self):
-        # every field is a scalar or a string: a shallow dict is what asdict gave, at a sixth of
-        # its cost (asdict deep-copies field by field; it was a sixth of a point's fixed cost)
+        # every field is a scalar or a string: a shallow dict is what asdict gives, without its
+        # field-by-field deep copy (this is on every point's fixed cost)
         return {f.name: getattr(self, f.name) for f in fields(self)}
 
     @classmethod

@@ -5,12 +5,11 @@ int64 slots in an RMA window (``MPI.Win.Allocate``); every rank, rank 0 included
 unit with an atomic fetch-and-add (``MPI_Fetch_and_op``, passive target, one ``Lock_all``
 epoch; MPI-3, Gropp, Hoefler, Thakur & Lusk 2014, "Using Advanced MPI", ch. 4) and computes
 it, until the counter passes the number of units. There is no master rank: no core waits in a
-blocking receive (which busy-polls in MPICH), and the draw costs microseconds against points
-that cost milliseconds to minutes and differ by 100x and more. The second slot counts points
-done, which gives rank 0's progress display for the whole chunk. ``schedule="cyclic"`` (unit
-u to rank u mod R, no communication) is kept for comparison: on the heterogeneous grid of
-benchmarks/sweep.py (costs 27x apart) the counter leaves the two ranks' CPU times within 1%
-of each other, the cyclic split 6% apart (one rank idle for 1.7 s of 17 s); a draw costs ~6 us.
+blocking receive (which busy-polls in MPICH), and a draw is cheap against a point, while the
+points of one grid differ in cost by orders of magnitude, which a fixed split cannot balance.
+The second slot counts points done, which gives rank 0's progress display for the whole chunk.
+``schedule="cyclic"`` (unit u to rank u mod R, no communication) is kept for comparison
+(``benchmarks/sweep.py`` measures the ranks' balance under both on a heterogeneous grid).
 
 Within shared memory the atomics need no progress from the target; across nodes they rely on
 the network's atomics (UCX/OFI provide them on InfiniBand, Slingshot, Omni-Path; over plain
@@ -19,7 +18,7 @@ TCP a fetch-and-add may wait until rank 0 next enters MPI, i.e. up to one point)
 A rank that dies (killed, out of memory) must not leave the others waiting for it forever: under
 MPICH's hydra ``mpiexec`` the launcher kills the whole job within a second, but ``srun`` without
 ``--kill-on-bad-exit`` lets the survivors run on, finish alone and wait in the final barrier until
-the job's time limit (measured: benchmarks/faults.py). So every rank also runs a watchdog thread
+the job's time limit (docs/reliability.md). So every rank also runs a watchdog thread
 (``PeerWatchdog``) that checks once a second that the ranks sharing its node are still alive (by
 process id and start time, from /proc) and aborts the job (``MPI_Abort``) when one is gone; the
 chunk file is written only after every rank has delivered its records, so nothing that looks
@@ -480,8 +479,8 @@ def _nan_outputs(rec):
 
 def _warm_up(scene, point):
     """One time unit of the chunk's first point, untimed: compiles (or loads from the cache) every
-    kernel the points will use, so that a cold cache's compile time (15-20 s) is not booked as
-    the first points' cost in the atlas. A failure here is left to the point itself to report."""
+    kernel the points will use, so that a cold cache's compile time is not booked as the first
+    points' cost in the atlas. A failure here is left to the point itself to report."""
     from dataclasses import replace
 
     try:

@@ -5,31 +5,26 @@ The norm is Hairer's weighted RMS over the controlled components,
 Wanner, Solving ODEs I, 1993, Eq. II.4.11). Controlled are the state and, by default, the
 tangent vectors: with the state alone controlled the tangent dynamics of a sticking mass are
 integrated far outside their stability region and lambda1 comes out wrong by orders of
-magnitude (SPEC, numerical pitfalls).
+magnitude (SPEC, numerical pitfalls; measured in docs/defaults.md).
 
 The tangent components (index >= n_state) have their own tolerances, rtol_t and atol_t =
 max(atol, rtol_t), rtol_t = rtol x ``Settings.tangent_tol_factor`` (default 10), both at most
-``TANGENT_TOL_MAX`` (below): after each
-re-orthonormalisation a tangent vector has norm 1, and what log r_kk needs is its error
-relative to that norm, not each small component (those along the contracting directions) to
-the absolute accuracy of the state; and the exponents they give carry statistical errors of
-1e-4..1e-2 over the default averaging time, so tangent errors of 1e-7 are four orders below
-what the averaging leaves. The state's atol asked 1e-10 of them, and with it Rodas5P took
-1.7-1.8x the steps on the sticking cases of benchmarks/stiff.py; a factor 10 looser than the
-state's rtol saves another 10-37% of the steps (docs/defaults.md).
+``TANGENT_TOL_MAX`` (below). After each re-orthonormalisation a tangent vector has norm 1, and
+what log r_kk needs is its error relative to that norm, not each small component (those along
+the contracting directions) to the absolute accuracy of the state; the exponents' statistical
+error over the averaging time stays orders of magnitude above the tangent error this leaves,
+while the state's atol and rtol cost the sticking cases many more steps for nothing
+(docs/defaults.md has the steps and errors for each factor).
 
-The cap: a tangent vector is never controlled more loosely than 1e-4, whatever rtol and atol
-ask of the state. While a mass sticks, an explicit method's steps sit at the edge of its
-stability region (|R(h lambda)| ~ 1 in the stiff direction), and the error norm lets the
-tangent vector carry a parasitic stiff component up to its tolerance; once that is 1e-3 or
-more, the component's growth by |R| > 1 per step enters log r_kk at the rate log|R| / h,
-h ~ 1e-4: DP5 gave lambda1 = 93 and the switch, which took those DP5 steps, 46 instead of
-0.001 on Fig. 7 at rtol 1e-2 (tangent tolerance 0.1), and 0.24 instead of 0.0025 on the Fig. 28
-line at rtol 3e-3; with the cap the runs of DP5, Rodas5P and the switch at rtol 1e-2..1e-3
-there are within 2e-3 of the reference, the statistical error of lambda1 over those 2000 time
-units (DP5 at rtol 1e-2 on Fig. 7: 5e-3, its state 7e-3 off; docs/defaults.md). With the
-default factor 10 and atol <= 1e-4, the cap changes nothing below rtol = 1e-5 (the default rtol
-is 1e-8); a factor 100 meets it from rtol 1e-6.
+The cap: a tangent vector is never controlled more loosely than TANGENT_TOL_MAX, whatever rtol
+and atol ask of the state. While a mass sticks, an explicit method's steps sit at the edge of
+its stability region (|R(h lambda)| ~ 1 in the stiff direction), and the error norm lets the
+tangent vector carry a parasitic stiff component up to its tolerance; once that tolerance is
+loose, the component's growth by |R| > 1 per step enters log r_kk at the rate log|R| / h, with
+the short steps of a stick, and lambda1 comes out wrong by orders of magnitude at loose rtol,
+for the explicit methods and the switch alike (docs/defaults.md: the errors with and without
+the cap, and the cap's size). With the default factor 10 and atol <= 1e-4, the cap changes
+nothing below rtol = 1e-5 (the default rtol is 1e-8); a factor 100 meets it from rtol 1e-6.
 
 The step factor after an accepted step is the smaller of the PI factor (Gustafsson 1991, as in
 DOPRI5) and Gustafsson's predictive factor (1994, as in RADAU5), which follows a trend in the
@@ -86,8 +81,8 @@ def pi_factor(err, err_old, q, accepted):
     if err == 0.0:
         return FAC_MAX
     expo = 1.0 / q - 0.75 * PI_BETA
-    # err^(-expo) err_old^beta as one exponential of logarithms: two pow calls cost 22 ns, a
-    # twentieth of a DP5 step on the stick-slip model; this 13 ns
+    # err^(-expo) err_old^beta as one exponential of logarithms: cheaper than two pow calls,
+    # and this runs on every step
     if accepted:
         fac = SAFETY * math.exp(PI_BETA * math.log(err_old) - expo * math.log(err))
     else:
@@ -102,9 +97,9 @@ def predictive_factor(err, err_acc, h, h_acc, q):
     err_acc and h_acc those of the previous accepted step. It extrapolates the error's trend,
     where the PI factor assumes the error constant: where the error grows geometrically from
     step to step at a constant h (a mass decelerating into stick, the friction law's
-    derivatives growing like 1/|w|^k), the PI controller proposed steps that failed every
-    second attempt (a tenth of all the steps on the chaos map's costliest points). The driver
-    takes the smaller of the two factors after an accepted step."""
+    derivatives growing like 1/|w|^k), the PI controller alone proposes steps that fail every
+    second attempt (docs/stiff.md). The driver takes the smaller of the two factors after an
+    accepted step."""
     if err == 0.0:
         return FAC_MAX
     fac = SAFETY * (h / h_acc) * math.exp((math.log(err_acc) - 2.0 * math.log(err)) / q)

@@ -8,14 +8,13 @@ and ``divergence_mean`` agree to integration accuracy (Liouville's formula).
 Hot-path convention: the system kernels read and write only the first n entries of the arrays
 they get, so they can be handed the whole extended vectors. Every function of the step loop is
 compiled without reference counting (``_nrt=False``), so a row view such as K[i] is only a
-pointer and a shape: the stages are evaluated straight into the rows of K. (With reference
-counting every view was an atomic increment and decrement, 28% of a DP5 step on the stick-slip
-model, measured with perf; evaluating into a scratch vector and copying it into K, the
-workaround of that time, cost 8-18% of a step once the counting was gone.) The two functions
-here are inlined into the step kernels (numba's ``inline="always"``), as the stage sums of
-``erk`` are: together with ``control``'s they took 7-15% off a DP5 step on the stick-slip model
-(A/B in alternating processes). The systems' kernels are not: inlined, the dispatch over every
-system at every call site doubled the first compilation (29 -> 57 s) for another 5-10%.
+pointer and a shape, and the stages are evaluated straight into the rows of K: with reference
+counting every view is an atomic increment and decrement, a large share of a step on a small
+system. The two functions here are inlined into the step kernels (numba's
+``inline="always"``), as the stage sums of ``erk`` and the norm and controllers of ``control``
+are, so that the step loop calls no separately compiled function for them. The systems'
+kernels are not: inlined, the dispatch over every system at every call site would multiply the
+first compilation time for a small gain per step.
 """
 import numba as nb
 
@@ -33,8 +32,8 @@ def matvec4(M, x, off):
     the Rosenbrock solves) with literal indices for the systems of dimension 4 (the stick-slip
     model, the hyperchaotic Rossler system). The generic loops over a runtime n compile to
     scalar code with loop control for every row; these unroll into a few vector multiply-adds
-    (a 4 x 4 product 19 -> 6 ns). x[off:off+4] is read before anything is written, so the
-    caller may store the result over it."""
+    (docs/stiff.md has the cost of a product either way). x[off:off+4] is read before anything
+    is written, so the caller may store the result over it."""
     a0 = x[off]
     a1 = x[off + 1]
     a2 = x[off + 2]
