@@ -119,8 +119,8 @@ def _frame(n):
 
 
 class Stepper:
-    """The records one trajectory's kernel calls share (``integrators.records``: ``problem``,
-    ``track``), and ``step_to(t0, t1, accumulate)``.
+    """The arrays and the ``integrators.records.Problem`` one trajectory's kernel calls share,
+    and ``step_to(t0, t1, accumulate)``.
 
     z: extended state (x, m tangent vectors from ``initial_frame``, divergence integral);
     acc, poinc, stats, cstate: accumulators, section buffer, counters, controller state
@@ -170,11 +170,13 @@ class Stepper:
             icfg[L.FAMILY] = METHODS[method].family
             icfg[L.CONTROLLER] = METHODS[method].controller
         self.problem = records.problem(sysm.sid, self.p, cfg, icfg, SCHEMES[explicit], SCHEMES[stiff])
-        self.track = records.track(self.z, self.acc, self.poinc, self.stats, self.cstate)
 
     def step_to(self, t0, t1, accumulate):
-        """Advance z from t0 to t1; returns (status code, t reached)."""
-        return advance(self.problem, self.track, float(t0), float(t1), bool(accumulate))
+        """Advance z from t0 to t1; returns (status code, t reached). The track record is made
+        at each call from the arrays as they are then: a caller may replace one (the section
+        buffer grows by replacement)."""
+        track = records.track(self.z, self.acc, self.poinc, self.stats, self.cstate)
+        return advance(self.problem, track, float(t0), float(t1), bool(accumulate))
 
 
 def checkpoints(settings):

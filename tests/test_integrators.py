@@ -1,5 +1,6 @@
 """Integrators: tableau invariants, measured orders, dense output, sections, status codes."""
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -178,3 +179,16 @@ def test_an_unknown_system_id_is_refused_before_any_kernel_runs():
     assert err.value.field == "system" and "99" in str(err.value)
     with pytest.raises(ValueError, match="slots"):
         records.problem(get_system("lorenz").sid, np.zeros(3), cfg[:3], icfg, SCHEMES["dp5"])
+
+
+def test_a_grown_section_buffer_receives_the_crossings_after_it_grew():
+    """With a stop rule the section buffer grows by replacement (``run_orbit``): the crossings
+    after the growth must land in the new buffer, each row equal to the same crossing of a run
+    whose buffer was large enough from the start (a stale reference would leave those rows
+    uninitialised). A segment that fills the buffer before it can grow drops its last crossings."""
+    s = Settings(method="dp5", transient=5.0, time=60.0, section="z=27:-", n_history=6, n_batches=2)
+    small = run_orbit("lorenz", {}, (1.0, 1.0, 1.0), replace(s, max_poincare=8), stop=lambda *a: False)
+    large = run_orbit("lorenz", {}, (1.0, 1.0, 1.0), replace(s, max_poincare=4096))
+    assert len(small.poincare) > 8 * 4
+    rows = np.searchsorted(large.poincare[:, 0], small.poincare[:, 0])
+    np.testing.assert_array_equal(small.poincare, large.poincare[rows])

@@ -257,6 +257,18 @@ def orthonormalise(z, n, m, acc, accumulate):
     return True
 
 
+@nb.njit(cache=True, _nrt=False)
+def _cut_step(p, mode, th, t, h, z, z_new, K, s, P, N, n, sections, sec_k, sec_c, sec_dir, wk, poinc, stats):
+    """The exact model's step cut at its event theta = th: the state there (wk.z_ev, wk.hit),
+    and the sections of the cut step on the interpolant restricted to [0, th] (with the slope at
+    the cut in row s + 1, for the turning test)."""
+    ex.event_state(p, mode, th, wk.th_c, h, z, z_new, K, s, P, N, wk.z_ev, wk.hit)
+    if sections:
+        restrict(P, th, s, wk.Psub)
+        ex.mode_field(p, mode, wk.z_ev[:n], K[s + 1, :n])
+        _sections(sec_k, sec_c, sec_dir, t, th * h, z, wk.z_ev, K, s + 1, wk.Psub, n, poinc, stats)
+
+
 @nb.njit(cache=True)
 def advance(problem, track, t0, t1, accumulate):
     """Integrate track.z from t0 to t1 as ``problem`` says (``records``); returns (status, t
@@ -324,7 +336,7 @@ def _loop(pb, tr, wk, t0, t1, accumulate):
         live = ex.begin(p, z, n, m, mode, accumulate, acc, mono, err[:n])
         if live > 0 and not (mono or orthonormalise(z, n, live, acc, accumulate)):
             status = L.NONFINITE
-        ex.mode_rhs(p, mode, z, n, m, K[0], J)
+        ex.mode_derivative(p, mode, z, n, m, K[0], J)
         counts[1] += 1
     else:
         counts[1] += extended_rhs(sid, p, z, n, m, need_div, K[0], J)
@@ -422,15 +434,9 @@ def _loop(pb, tr, wk, t0, t1, accumulate):
         # The exact model's earliest transition inside the step cuts it there.
         th = ex.earliest_event(p, mode, h_try, z, z_new, K, s, sc.P, wk.z_ev[:n], wk.th_c) if exact else ex.NO_EVENT
         if th <= 1.0:
-            z_ev = wk.z_ev
-            ex.event_state(p, mode, th, wk.th_c, h_try, z, z_new, K, s, sc.P, N, z_ev, wk.hit)
             dt = th * h_try
-            if sec_k >= 0 and accumulate:
-                # the sections of the cut step on the interpolant restricted to [0, th], with
-                # the slope at the cut in row s + 1 for the turning test
-                restrict(sc.P, th, s, wk.Psub)
-                ex.mode_field(p, mode, z_ev[:n], K[s + 1, :n])
-                _sections(sec_k, sec_c, sec_dir, t, dt, z, z_ev, K, s + 1, wk.Psub, n, poinc, stats)
+            _cut_step(p, mode, th, t, h_try, z, z_new, K, s, sc.P, N, n, sec_k >= 0 and accumulate, sec_k, sec_c,
+                      sec_dir, wk, poinc, stats)
             t_next = t1 if (final and th == 1.0) else t + dt
         else:
             dt = h_try
@@ -478,7 +484,7 @@ def _loop(pb, tr, wk, t0, t1, accumulate):
             if live > 0 and not (mono or orthonormalise(z, n, live, acc, accumulate)):
                 status = L.NONFINITE
                 break
-            ex.mode_rhs(p, mode, z, n, m, K[0], J)     # FSAL is broken by the new mode
+            ex.mode_derivative(p, mode, z, n, m, K[0], J)     # FSAL is broken by the new mode
             counts[0] += 1
             counts[1] += 1
             h_acc = 0.0                                 # and the error's trend with it

@@ -97,6 +97,12 @@ def mode_rhs(p, mode, z, n, m, out, J):
 
 
 @nb.njit(cache=True, _nrt=False)
+def mode_derivative(p, mode, z, n, m, out, J):
+    """``mode_rhs`` as a call, for the loop's uses outside the step (kept out of its body)."""
+    mode_rhs(p, mode, z, n, m, out, J)
+
+
+@nb.njit(cache=True, _nrt=False)
 def mode_step(p, mode, z, h, A, b, e, n, m, K, z_new, Z, err, J):
     """One explicit RK step of the mode's field, with ``erk.erk_step``'s conventions and its
     sums (K[0] = F(z) on entry; K[s] = F(z_new), J = J(z_new), err = h sum e_j K_j on exit;
