@@ -377,20 +377,21 @@ def _loop(pb, tr, wk, t0, t1, accumulate):
             break
         n_ctl = n * (1 + live) if tan_err else n
 
+        # (the scheme's fields are read per family: a whole Scheme chosen by a branch would be
+        # an aggregate carried around the loop)
         if family == L.FAMILY_ERK:
-            sc = sa
-            erk_step(sid, p, z, h_try, sc.A, sc.b, sc.e, n, m, need_div, K, z_new, W, err, J, counts)
+            erk_step(sid, p, z, h_try, sa.A, sa.b, sa.e, n, m, need_div, K, z_new, W, err, J, counts)
+            s, Ps, qs = sa.b.size, sa.P, sa.q
         elif family == L.FAMILY_ROSENBROCK:
-            sc = sb
-            ros_step(sid, p, z, h_try, sc, n, m, need_div, K, W, z_new, z_tmp, err, J, j_current, wk.Minv, wk.Mw,
+            ros_step(sid, p, z, h_try, sb, n, m, need_div, K, W, z_new, z_tmp, err, J, j_current, wk.Minv, wk.Mw,
                      wk.Hs, counts)
             stats[L.N_DECOMP] += 1
+            s, Ps, qs = sb.b.size, sb.P, sb.q
         else:
-            sc = sa
-            ex.mode_step(p, mode, z, h_try, sc.A, sc.b, sc.e, n, m, K, z_new, W, err, J)
-            counts[0] += sc.b.size
-            counts[1] += sc.b.size
-        s = sc.b.size
+            ex.mode_step(p, mode, z, h_try, sa.A, sa.b, sa.e, n, m, K, z_new, W, err, J)
+            s, Ps, qs = sa.b.size, sa.P, sa.q
+            counts[0] += s
+            counts[1] += s
         stats[L.N_STEPS] += 1
 
         finite = True
@@ -413,10 +414,10 @@ def _loop(pb, tr, wk, t0, t1, accumulate):
                 en = combined_norm(en, error_norm(W[0], z, z_new, n_ctl, rtol, atol, n, rtol_t))
             finite = finite and math.isfinite(en)
             accepted = finite and en <= 1.0
-            fac = pi_factor(en, err_old, sc.q, accepted) if finite else 0.1
+            fac = pi_factor(en, err_old, qs, accepted) if finite else 0.1
             if accepted:
                 if h_acc > 0.0:
-                    fac = min(fac, predictive_factor(en, err_acc, h_try, h_acc, sc.q))
+                    fac = min(fac, predictive_factor(en, err_acc, h_try, h_acc, qs))
                 h_acc = h_try
                 err_acc = max(en, 1e-2)
                 err_old = max(en, 1e-4)
@@ -432,10 +433,10 @@ def _loop(pb, tr, wk, t0, t1, accumulate):
         last_nonfinite = False
 
         # The exact model's earliest transition inside the step cuts it there.
-        th = ex.earliest_event(p, mode, h_try, z, z_new, K, s, sc.P, wk.z_ev[:n], wk.th_c) if exact else ex.NO_EVENT
+        th = ex.earliest_event(p, mode, h_try, z, z_new, K, s, Ps, wk.z_ev[:n], wk.th_c) if exact else ex.NO_EVENT
         if th <= 1.0:
             dt = th * h_try
-            _cut_step(p, mode, th, t, h_try, z, z_new, K, s, sc.P, N, n, sec_k >= 0 and accumulate, sec_k, sec_c,
+            _cut_step(p, mode, th, t, h_try, z, z_new, K, s, Ps, N, n, sec_k >= 0 and accumulate, sec_k, sec_c,
                       sec_dir, wk, poinc, stats)
             t_next = t1 if (final and th == 1.0) else t + dt
         else:
@@ -443,11 +444,10 @@ def _loop(pb, tr, wk, t0, t1, accumulate):
             # the cheap test first: the interpolant is read only on a step that may cross
             if sec_k >= 0 and accumulate and section_may_cross(sec_k, sec_c, z, z_new, K, s):
                 if family == L.FAMILY_ROSENBROCK:
-                    dense_rows(sc.H, s, n, h_try, z, z_new, W, K)
-                elif sc.P.shape[0] > s + 1:
-                    dense_stages(sid, p, z, h_try, sc.A, s, sc.P.shape[0], n, m, need_div, K, z_tmp, wk.Minv,
-                                 counts)
-                _sections(sec_k, sec_c, sec_dir, t, h_try, z, z_new, K, s, sc.P, n, poinc, stats)
+                    dense_rows(sb.H, s, n, h_try, z, z_new, W, K)
+                elif Ps.shape[0] > s + 1:
+                    dense_stages(sid, p, z, h_try, sa.A, s, Ps.shape[0], n, m, need_div, K, z_tmp, wk.Minv, counts)
+                _sections(sec_k, sec_c, sec_dir, t, h_try, z, z_new, K, s, Ps, n, poinc, stats)
             t_next = t1 if final else t + h_try
         if accumulate:
             if exact:

@@ -250,7 +250,7 @@ def _stick_event(i, h, z0, z1, K, s, P, p, xw):
 
 # ----------------------------------------------------------------------------- transitions
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, _nrt=False, inline="always")
 def n_stuck(mode):
     c = 0
     for i in range(mode.size):
@@ -397,7 +397,7 @@ def begin(p, z, n, m, mode, accumulate, acc, mono, f):
     return _settle(p, z, n, m, mode, live, accumulate, acc, f, mono)
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, _nrt=False, inline="always")
 def earliest_event(p, mode, h, z0, z1, K, s, P, xw, th_c):
     """The earliest mode transition in the accepted step z0 -> z1 as theta in (0, 1]
     (``NO_EVENT`` if none); th_c[i] holds contact i's own."""
@@ -423,7 +423,7 @@ def event_state(p, mode, th, th_c, h, z0, z1, K, s, P, N, z_ev, hit):
             z_ev[sx.velocity_index(i)] = p[sx.V0]
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, _nrt=False, inline="always")
 def add_stick_time(mode, dt, acc):
     """The time each contact spends in stick mode (exact: no threshold)."""
     for i in range(N_CONTACTS):
