@@ -155,3 +155,13 @@ def test_the_walker_sees_a_cycle_and_a_nested_import(tmp_path):
     graph, nested = _imports(_modules(tmp_path), tmp_path)
     assert _cycles(graph) == [[f"{PACKAGE}.sub", f"{PACKAGE}.sub.inner", f"{PACKAGE}.top"]]
     assert nested == [f"{PACKAGE}/top.py:5: from . import sub"]
+
+
+def test_every_module_says_what_it_is_for():
+    """Each module of the package opens with a docstring whose first line says what it is for."""
+    missing = []
+    for module, (path, _) in _modules().items():
+        doc = ast.get_docstring(ast.parse((ROOT / path).read_text()))
+        if not doc or len(doc.splitlines()[0].split()) < 3:
+            missing.append(path.as_posix())
+    assert not missing, "modules without a docstring saying what they are for: " + ", ".join(missing)
