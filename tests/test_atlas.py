@@ -305,6 +305,7 @@ def test_docs_querying_examples_run(tiny, tmp_path, monkeypatch, capsys):
     out = capsys.readouterr().out
     assert "chaotic points" in out and "points not ok" in out
     assert int(namespace["chaotic"].sum()) > 0            # the example has a non-empty chaotic subset
+    assert namespace["diagram"].dims == ("xi2", "crossing")   # the bifurcation-diagram slice
 
 
 def test_git_commit_is_read_from_a_branch_checkout_and_from_a_linked_worktree(tmp_path):
