@@ -33,14 +33,30 @@ def test_point_json_contract():
 
 
 def test_escaping_point_is_flagged_fast_without_nan():
-    """The printed (softening) sign of the cubic term: the paper's Fig. 9 set escapes."""
+    """The printed (softening) sign of the cubic term: the paper's Fig. 9 set escapes, and the
+    process says so in its exit code (3: computed, did not end well) with its JSON intact."""
     r = _run("point", "-p", "beta2=-0.1", "--exponents", "4", "--json", "--method", "dp5")
-    assert r.returncode == 0, r.stderr
+    assert r.returncode == 3, r.stderr
+    assert "status escaped" in r.stderr and "Traceback" not in r.stderr
     assert "NaN" not in r.stdout and "Infinity" not in r.stdout
     d = json.loads(r.stdout)
     assert d["status"] == "escaped" and d["regime"] == "escaped"
     assert d["n_steps"] < 10000
     assert all(v is None for v in d["exponents"])
+
+
+def test_a_point_cut_off_by_max_wall_exits_3_and_a_good_point_exits_0():
+    """A point stopped by its wall-clock limit still prints its result, and exits with the code
+    documented in the help for a point that did not end well, not the code of a good point."""
+    from stickslip_core.cli import POINT_FAILED
+    cut = _run("point", "--system", "lorenz", "--exponents", "1", "--transient", "0", "--time", "1e6",
+               "--method", "dp5", "--set", "max_wall=0.2", "--json")
+    assert POINT_FAILED == 3 and cut.returncode == 3, cut.stderr
+    assert json.loads(cut.stdout)["status"] == "max_wall"
+    assert "did not end well" in cut.stderr and "max_wall" in cut.stderr
+    good = _run("point", "--system", "lorenz", "--transient", "0", "--time", "5", "--method", "dp5")
+    assert good.returncode == 0 and "status ok" in good.stdout, good.stderr
+    assert "3" in _run("point", "--help").stdout.split("exit codes:")[1]
 
 
 @pytest.mark.parametrize("args,field", [

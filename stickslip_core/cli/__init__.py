@@ -2,6 +2,7 @@
 
 Each subcommand lives in its own module here with ``add_parser(subparsers)`` and
 ``run(args) -> int``; bad input raises ``InputError``, printed as one line naming the field.
+Exit codes: ``EXIT_CODES`` (the epilog of ``stickslip --help``).
 """
 import argparse
 import importlib
@@ -10,6 +11,12 @@ import re
 import sys
 
 from ..errors import InputError
+
+POINT_FAILED = 3     # stickslip point: computed, but its status is not ok or its regime is failed
+EXIT_CODES = ("exit codes: 0 done; 1 a machine error (a full disk, a read-only directory); 2 bad input, "
+              f"refused before any work; {POINT_FAILED} (stickslip point) the point was computed but did not end "
+              "well: its status is not ok (escaped, max_steps, step_underflow, nonfinite, max_wall, error) "
+              "or its regime is failed, and the output says which; 130 interrupted.")
 
 SUBCOMMANDS = ("point", "sweep", "merge", "render", "info", "compare", "continue", "basins", "bench")
 
@@ -31,7 +38,8 @@ class Parser(argparse.ArgumentParser):
 def build_parser():
     from .. import __version__
     parser = Parser(prog="stickslip", description="Bifurcation atlases of a two-degree-of-freedom "
-                                     "stick-slip friction oscillator: points, sweeps, atlases, figures, benchmarks.")
+                                     "stick-slip friction oscillator: points, sweeps, atlases, figures, benchmarks.",
+                    epilog=EXIT_CODES)
     parser.add_argument("--version", action="version", version=f"stickslip {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
     sub.required = True

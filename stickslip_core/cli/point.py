@@ -3,12 +3,13 @@ import json
 import sys
 
 from ..errors import InputError
+from . import EXIT_CODES, POINT_FAILED
 
 
 def add_parser(sub):
     p = sub.add_parser("point", help="one parameter point: exponents, regime, Poincare set (JSON, plots)",
                        description="Integrate one parameter point and report exponents, regime, period, "
-                                   "Poincare points and stick fractions.")
+                                   "Poincare points and stick fractions.", epilog=EXIT_CODES)
     p.add_argument("--system", default="stickslip", help="system name (stickslip, stickslip_exact, lorenz, "
                                                          "hyperrossler; default stickslip)")
     p.add_argument("-p", "--param", action="append", default=[], metavar="NAME=VALUE",
@@ -75,6 +76,11 @@ def run(args):
         print(result.to_json(history=args.history))
     else:
         _print_summary(result)
+    if result.status != "ok" or result.regime == "failed":
+        print(f"stickslip point: the point did not end well: status {result.status}, regime {result.regime}"
+              + (f" ({' '.join(result.message.split())})" if result.message else "")
+              + f"; exit code {POINT_FAILED}", file=sys.stderr)
+        return POINT_FAILED
     return 0
 
 
