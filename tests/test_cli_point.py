@@ -88,6 +88,26 @@ def test_bad_input_exits_nonzero_with_one_line_naming_the_field(args, field):
     assert field in lines[0], lines[0]
 
 
+def test_point_help_lists_every_registered_system_and_the_defaults():
+    """`stickslip point --help` names every system of the registry with its parameters' defaults
+    (docs/model.md sends readers there for them) and each option's default."""
+    from stickslip_core.settings import Settings
+    from stickslip_core.systems import REGISTRY
+    r = _run("point", "--help", timeout=120)
+    assert r.returncode == 0, r.stderr
+    text = " ".join(r.stdout.split())
+    for name, system in REGISTRY.items():
+        assert f" {name}: {system.summary}" in text, name
+        for param, value in system.defaults.items():
+            assert f"{param}={value:.12g}" in text, (name, param)
+    assert "xi1=1.12 xi2=1 alpha0=0.01" in text and "eps=1000;" in text and "omega=1;" in text
+    d = Settings()
+    for option, value in (("transient", d.transient), ("time", d.time), ("rtol", d.rtol), ("atol", d.atol),
+                          ("h", d.h)):
+        assert f"(default: {value:g})" in text, option
+    assert "(default: auto)" in text and "(default: stickslip)" in text and "(default: None)" not in text
+
+
 def test_every_subcommand_has_help():
     from stickslip_core.cli import SUBCOMMANDS, build_parser
     parser = build_parser()

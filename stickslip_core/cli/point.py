@@ -1,28 +1,68 @@
 """``stickslip point``: one parameter point, as JSON and plots."""
+import argparse
 import json
 import sys
+import textwrap
 
 from ..errors import InputError
 from . import EXIT_CODES, POINT_FAILED
 
 
+class _Help(argparse.HelpFormatter):
+    """Help with the defaults: argparse's own (``(default: ...)`` where one is set) and, in the
+    epilog, every registered system with its parameters' and initial state's defaults (the
+    registry is imported only when the help is shown: it loads numba)."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        if action.default not in (None, False, [], argparse.SUPPRESS) and "%(default)" not in text:
+            text += " (default: %(default)s)"
+        return text
+
+    def _format_text(self, text):
+        if text != _SYSTEMS:
+            return super()._format_text(text)
+        return systems_text(self._width) + "\n\n" + super()._format_text(EXIT_CODES)
+
+
+_SYSTEMS = "<the systems, from the registry>"
+
+
+def systems_text(width=79):
+    """Every registered system: its name, summary, parameter defaults, initial state and section."""
+    from ..systems import REGISTRY
+    lines = textwrap.wrap("systems (--system), with the defaults of their parameters (-p), initial state "
+                          "(--x0) and section (--section):", width)
+    for name, system in REGISTRY.items():
+        lines += textwrap.wrap(f"{name}: {system.summary}", width, initial_indent="  ", subsequent_indent="    ")
+        params = " ".join(f"{k}={v:.12g}" for k, v in system.defaults.items())
+        x0 = ",".join(f"{v:.12g}" for v in system.default_x0)
+        lines += textwrap.wrap(f"{params}; x0 {x0}; section {system.default_section}", width,
+                               initial_indent="      ", subsequent_indent="      ", break_on_hyphens=False)
+    return "\n".join(lines)
+
+
 def add_parser(sub):
+    from ..settings import METHOD_NAMES, Settings
+    d = Settings()
     p = sub.add_parser("point", help="one parameter point: exponents, regime, Poincare set (JSON, plots)",
                        description="Integrate one parameter point and report exponents, regime, period, "
-                                   "Poincare points and stick fractions.", epilog=EXIT_CODES)
-    p.add_argument("--system", default="stickslip", help="system name (stickslip, stickslip_exact, lorenz, "
-                                                         "hyperrossler; default stickslip)")
+                                   "Poincare points and stick fractions.", epilog=_SYSTEMS, formatter_class=_Help)
+    p.add_argument("--system", default="stickslip", help="system name, one of those listed below")
     p.add_argument("-p", "--param", action="append", default=[], metavar="NAME=VALUE",
-                   help="parameter value (repeatable); the others take the system's defaults")
-    p.add_argument("--x0", help="initial state a,b,c,d (default: the system's)")
-    p.add_argument("--transient", type=float, help="time discarded first (default 500)")
-    p.add_argument("--time", type=float, help="averaging and recording time after the transient (default 2000)")
-    p.add_argument("--exponents", type=int, help="number of Lyapunov exponents (0 = the state alone)")
-    p.add_argument("--method", help="auto (default), dp5, dop853, rk4, paper, ros34pw2, rodas5p, switch, exact")
-    p.add_argument("--rtol", type=float)
-    p.add_argument("--atol", type=float)
-    p.add_argument("--h", type=float, help="fixed step of rk4")
-    p.add_argument("--section", help="Poincare section NAME=VALUE[:DIR], DIR +, - or both (default y1dot=0:-)")
+                   help="parameter value (repeatable); the others take the system's defaults (below)")
+    p.add_argument("--x0", help="initial state, comma-separated (default: the system's, below)")
+    p.add_argument("--transient", type=float, help=f"time discarded first (default: {d.transient:g})")
+    p.add_argument("--time", type=float,
+                   help=f"averaging and recording time after the transient (default: {d.time:g})")
+    p.add_argument("--exponents", type=int,
+                   help=f"number of Lyapunov exponents, 0 = the state alone (default: {d.exponents})")
+    p.add_argument("--method", help=f"{', '.join(METHOD_NAMES)} (default: {d.method})")
+    p.add_argument("--rtol", type=float, help=f"relative tolerance (default: {d.rtol:g})")
+    p.add_argument("--atol", type=float, help=f"absolute tolerance (default: {d.atol:g})")
+    p.add_argument("--h", type=float, help=f"fixed step of rk4 (default: {d.h:g})")
+    p.add_argument("--section", help="Poincare section NAME=VALUE[:DIR], DIR +, - or both "
+                                     "(default: the system's, below)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="any other setting (see stickslip_core.settings.Settings), repeatable")
     p.add_argument("--json", action="store_true", help="print one JSON object")
