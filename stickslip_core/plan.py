@@ -125,11 +125,13 @@ def resolve_scene(name, entry, target_default, root):
     field = f"scenes.{name}"
     path = find_file(entry["scene"], root)
     try:
-        doc = yaml_load(path.read_text())
+        doc = yaml_load(path.read_text(), source=path, field=f"{field}.scene")
     except OSError as exc:
         raise InputError(f"{field}.scene", f"cannot read {str(path)!r}: {exc.strerror}", "a scene file") from None
     except InputError as exc:
-        raise InputError(f"{field}.scene", f"{path}: {exc}") from None
+        if exc.field != f"{field}.scene":       # a duplicate key: the key is its field
+            raise InputError(f"{field}.scene", f"{path}: {exc}") from None
+        raise
     if not isinstance(doc, dict):
         raise InputError(f"{field}.scene", f"{path} is not a YAML mapping", "a scene file")
     doc["name"] = name
@@ -192,11 +194,13 @@ def load_points(config, scenes, root, validate=None):
         return {}
     path = find_file(config["points_file"], root)
     try:
-        points = yaml_load(path.read_text())
+        points = yaml_load(path.read_text(), source=path, field="points_file")
     except OSError as exc:
         raise InputError("points_file", f"cannot read {str(path)!r}: {exc.strerror}", "a points file") from None
     except InputError as exc:
-        raise InputError("points_file", f"{path}: {exc}") from None
+        if exc.field != "points_file":          # a duplicate key: the key is its field
+            raise InputError("points_file", f"{path}: {exc}") from None
+        raise
     if validate is not None:
         validate(points)
     for name in config["points"]:

@@ -71,7 +71,7 @@ def _construct_mapping(loader, node, deep=False):
     for key_node, _ in node.value:
         key = loader.construct_object(key_node, deep=deep)
         if key in seen:
-            raise InputError(str(key), f"duplicate key (line {key_node.start_mark.line + 1})", "each key once")
+            raise InputError(str(key), f"duplicate key ({_where(key_node.start_mark)})", "each key once")
         seen.add(key)
     return yaml.SafeLoader.construct_mapping(loader, node, deep)
 
@@ -102,22 +102,51 @@ def _expanded_size(obj, memo, limit):
     return size
 
 
-def yaml_load(text):
+_TEXT = "<text>"          # the name of YAML text that comes from no file
+
+
+def _where(mark):
+    """Where a YAML mark points: the file (when the text came from one), line and column, from 1."""
+    place = f"line {mark.line + 1}, column {mark.column + 1}"
+    return place if mark.name in (_TEXT, "<unicode string>") else f"{mark.name}, {place}"
+
+
+def _yaml_error_text(exc):
+    """A YAML syntax error in one line: where (file, line, column) and what was expected there."""
+    if isinstance(exc, yaml.MarkedYAMLError) and exc.problem_mark is not None:
+        text = f"{_where(exc.problem_mark)}: {exc.problem}"
+        if exc.context:
+            text += f" ({exc.context}" + (f" at line {exc.context_mark.line + 1}" if exc.context_mark else "") + ")"
+    else:
+        text = str(exc)
+    return " ".join(text.split())
+
+
+def yaml_load(text, source=None, field="scene"):
     """Parse YAML text with the scene loader (floats like 1e-8, no duplicate keys). Refuses,
-    as ``InputError``, text that is not YAML, nests deeper than Python can follow, or whose
-    aliases expand to more than ``MAX_YAML_NODES`` nodes (a "billion laughs" document)."""
+    as ``InputError`` of ``field``, text that is not YAML (naming ``source``, the file it was
+    read from, and the line), nests deeper than Python can follow, or whose aliases expand to
+    more than ``MAX_YAML_NODES`` nodes (a "billion laughs" document)."""
+    where = f"{source}: " if source is not None else ""
+    loader = None
     try:
-        doc = yaml.load(text, Loader=_Loader)
+        loader = _Loader(text)          # refuses unprintable characters already
+        loader.name = str(source) if source is not None else _TEXT
+        doc = loader.get_single_data()
     except yaml.YAMLError as exc:
-        raise InputError("scene", " ".join(f"not valid YAML: {exc}".split()), "a YAML mapping") from None
+        raise InputError(field, f"not valid YAML: {where if loader is None else ''}{_yaml_error_text(exc)}",
+                         "a YAML mapping") from None
     except RecursionError:
-        raise InputError("scene", "nested too deeply", "a YAML mapping of scene fields") from None
+        raise InputError(field, f"{where}nested too deeply", "a YAML mapping of scene fields") from None
+    finally:
+        if loader is not None:
+            loader.dispose()
     try:
         size = _expanded_size(doc, {}, MAX_YAML_NODES)
     except RecursionError:
-        raise InputError("scene", "nested too deeply", "a YAML mapping of scene fields") from None
+        raise InputError(field, f"{where}nested too deeply", "a YAML mapping of scene fields") from None
     if size > MAX_YAML_NODES:
-        raise InputError("scene", f"expands to more than {MAX_YAML_NODES} values (through aliases)",
+        raise InputError(field, f"{where}expands to more than {MAX_YAML_NODES} values (through aliases)",
                          "a YAML mapping of scene fields")
     return doc
 
@@ -397,8 +426,9 @@ class Scene:
     # -- construction helpers
 
     @classmethod
-    def from_text(cls, text, name=None):
-        return cls(yaml_load(text), name=name)
+    def from_text(cls, text, name=None, source=None):
+        """A scene from YAML text; ``source``: the file it was read from, named in YAML errors."""
+        return cls(yaml_load(text, source), name=name)
 
     def _axis(self, i, a):
         field = f"sweep[{i}]"
@@ -610,7 +640,7 @@ def load_scene(path):
         raise InputError("scene", f"cannot read {str(path)!r}: {exc.strerror}", "a readable YAML file") from None
     except UnicodeDecodeError:
         raise InputError("scene", f"{str(path)!r} is not a text file (not UTF-8)", "a YAML scene file") from None
-    return Scene.from_text(text, name=path.stem.removesuffix(".scene"))
+    return Scene.from_text(text, name=path.stem.removesuffix(".scene"), source=path)
 
 
 def example_scene_path(name="tiny_map"):

@@ -171,6 +171,20 @@ def test_an_unknown_state_of_a_point_is_refused_naming_the_point(tmp_path):
     assert err.value.field == "points_file" and "fig10_short.x0.y3" in str(err.value)
 
 
+def test_a_broken_points_or_scene_file_is_refused_naming_the_file_and_line(tmp_path):
+    points = tmp_path / "points.yaml"
+    points.write_text("fig10_short:\n  scene: x\n  params: {gamma: 3\n")
+    with pytest.raises(InputError) as err:
+        build(TINY, points_file=str(points))
+    assert err.value.field == "points_file" and f"{points}, line 4" in str(err.value), str(err.value)
+    scene = tmp_path / "scene.yaml"
+    scene.write_text("name: s\nsweep:\n  - param: xi2\n    values: [1, 2\n")
+    with pytest.raises(InputError) as err:
+        build(TINY, scenes=tiny_scene(scene=str(scene)))
+    assert err.value.field == "scenes.fig28.scene" and f"{scene}, line 5" in str(err.value), str(err.value)
+    assert "<unicode string>" not in str(err.value)
+
+
 def test_targets_are_every_figure_summary_and_point_file():
     p = build(TINY)
     figures = [f"results/test/{n}/figures/{fig}.png" for n, e in TINY["scenes"].items() for fig in e["figures"]]

@@ -64,6 +64,27 @@ def test_example_scene_loads_and_yaml_reads_exponent_floats():
     assert yaml_load("rtol: 1e-8\nn: 3\n") == {"rtol": 1e-8, "n": 3}
 
 
+def test_a_yaml_syntax_error_names_the_file_and_the_line(tmp_path, capsys):
+    """A scene file with a bracket left open: the error names the file and the line (not PyYAML's
+    "<unicode string>"), as one InputError the CLI prints in one line with exit code 2."""
+    from stickslip_core.cli import main
+    path = tmp_path / "broken.yaml"
+    path.write_text("name: broken\nparams:\n  eps: [1, 2\nsweep: []\n")
+    with pytest.raises(InputError) as err:
+        load_scene(path)
+    assert err.value.field == "scene"
+    assert f"{path}, line 4" in str(err.value) and "<unicode string>" not in str(err.value)
+    assert main(["sweep", str(path), "--out", str(tmp_path / "c.nc")]) == 2
+    line = capsys.readouterr().err.strip()
+    assert "\n" not in line and f"{path}, line 4" in line
+    path.write_text("name: a\nname: b\n")
+    with pytest.raises(InputError) as err:
+        load_scene(path)
+    assert f"duplicate key ({path}, line 2" in str(err.value)
+    with pytest.raises(InputError, match=r"not valid YAML: line 1, column 5"):      # text from no file
+        yaml_load("a: b: c")
+
+
 def test_x0_as_mapping_fills_zeros():
     s = scene(x0={"y1": -0.1, "y2": 0.2})
     np.testing.assert_array_equal(s.x0, [-0.1, 0.0, 0.2, 0.0])
