@@ -42,3 +42,23 @@ def format_number(v):
     if math.isfinite(v) and v == int(v) and abs(v) < 1e5:
         return str(int(v))
     return f"{v:.4g}"
+
+
+def format_with_error(value, stderr, plus_minus="±"):
+    """A value with its standard error, to the digits the error justifies: the error to two
+    significant digits and the value to the same decimal place (``0.1235 ± 0.0034``,
+    ``1230 ± 120``). An error of 0 (an exact value) shows the value to six significant
+    digits and ``± 0``; an error that is not a finite positive number shows the value alone to
+    four significant digits; a value that is not finite as Python writes it."""
+    value, stderr = float(value), float(stderr)
+    if not math.isfinite(value):
+        return str(value)
+    if stderr == 0.0:
+        return f"{value:.6g} {plus_minus} 0"
+    if not (math.isfinite(stderr) and stderr > 0):
+        return f"{value:.4g}"
+    decimals = 1 - math.floor(math.log10(stderr))       # the error's second significant digit
+    if decimals > 0:
+        return f"{value:.{decimals}f} {plus_minus} {stderr:.{decimals}f}"
+    step = 10.0 ** -decimals
+    return f"{round(value / step) * step:.0f} {plus_minus} {round(stderr / step) * step:.0f}"

@@ -23,7 +23,7 @@ from .atlas import model_name
 from .attractors import basins_dataset
 from .errors import InputError
 from .compare import AGREEMENT
-from .formatting import format_number
+from .formatting import format_number, format_with_error
 from .regimes import REGIMES
 from .sections import Section
 from .systems import get_system
@@ -387,7 +387,7 @@ def _draw_exponents(ax, result):
     for k in range(hist.shape[1]):
         lam = float(result.exponents[k])
         se = float(result.exponents_stderr[k]) if k < len(result.exponents_stderr) else float("nan")
-        label = rf"$\lambda_{{{k + 1}}}$ = " + (f"{lam:.4f} ± {se:.1g}" if math.isfinite(lam) else str(lam))
+        label = rf"$\lambda_{{{k + 1}}}$ = " + format_with_error(lam, se)
         y = hist[:, k]
         ok = np.isfinite(y)
         ax.plot(t[ok], y[ok], lw=1.2, color=f"C{k}", label=label)
@@ -404,10 +404,15 @@ def _draw_exponents(ax, result):
     ax.set_xlabel("averaging time $t$ (after the transient)")
     ax.set_ylabel(r"running estimate of $\lambda_i$")
     ax.grid(alpha=0.3)
-    extra = f"sum = {np.nansum(result.exponents):.4g}, mean divergence = {result.divergence_mean:.4g}"
+    # The sum of the exponents equals the mean divergence only for the whole spectrum: beside a
+    # part of it the two would read as a failed identity.
+    parts = []
+    ex = np.asarray(result.exponents, float)
+    if ex.size == get_system(result.system).dim and np.all(np.isfinite(ex)):
+        parts.append(f"sum = {ex.sum():.4g}, mean divergence = {result.divergence_mean:.4g}")
     if math.isfinite(result.kaplan_yorke):
-        extra += f", $d_L$ = {result.kaplan_yorke:.3f}"
-    ax.legend(title=extra, fontsize=8, title_fontsize=8, loc="best", framealpha=0.85)
+        parts.append(f"$d_L$ = {result.kaplan_yorke:.3f}")
+    ax.legend(title=", ".join(parts) or None, fontsize=8, title_fontsize=8, loc="best", framealpha=0.85)
 
 
 def make_exponents(result):

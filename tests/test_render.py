@@ -357,16 +357,39 @@ def test_phase_portraits_overlay_the_stored_poincare_points(stickslip_point):
     assert (fig.axes[0].get_xlabel(), fig.axes[0].get_ylabel()) == (r"$y_{2}$", r"$\dot y_{2}$")
 
 
+def _exponent_legend(fig):
+    legend = fig.axes[0].get_legend()
+    return [t.get_text() for t in legend.get_texts()], legend.get_title().get_text()
+
+
 def test_exponent_figure_shows_the_final_values(stickslip_point, tmp_path):
+    """Each exponent to the digits its standard error justifies (the error to two significant
+    digits, the value to the same decimal place); no sum beside two of the four exponents."""
     res = stickslip_point
     fig = render.make_exponents(res)
-    labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
-    for k, lam in enumerate(res.exponents):
-        assert labels[k].startswith(rf"$\lambda_{{{k + 1}}}$ = {lam:.4f}")
+    labels, title = _exponent_legend(fig)
+    for k, (lam, se) in enumerate(zip(res.exponents, res.exponents_stderr)):
+        value, err = labels[k].removeprefix(rf"$\lambda_{{{k + 1}}}$ = ").split(" ± ")
+        assert 0 < se and 10 <= float(err.replace(".", "").lstrip("0") or 0) < 100, labels[k]  # two digits
+        assert len(value.partition(".")[2]) == len(err.partition(".")[2]), labels[k]      # same place
+        assert abs(float(value) - lam) <= 0.5 * 10.0 ** -len(value.partition(".")[2]), labels[k]
+    assert len(res.exponents) == 2 < len(res.state_names) == 4
+    assert "sum" not in title and "divergence" not in title, title
     lines = fig.axes[0].get_lines()
     np.testing.assert_array_equal(lines[0].get_ydata(), res.history[:, 0])
     paths = render.point_figures(res, tmp_path, prefix="f9_", formats=("png",), dpi=80)
     _written(paths, ["f9_time_history", "f9_phase_portraits", "f9_poincare_map", "f9_exponents"], ("png",))
+
+
+def test_the_exponent_legend_compares_the_sum_with_the_divergence_only_for_the_whole_spectrum():
+    from stickslip_core.point import compute_point
+    settings = dict(method="dp5", transient=5.0, time=40.0, n_history=20)
+    full = compute_point("lorenz", None, None, Settings(exponents=3, **settings))
+    part = compute_point("lorenz", None, None, Settings(exponents=2, **settings))
+    _, title = _exponent_legend(render.make_exponents(full))
+    assert f"sum = {full.exponents.sum():.4g}, mean divergence = {full.divergence_mean:.4g}" in title
+    _, title = _exponent_legend(render.make_exponents(part))
+    assert "sum" not in title and "divergence" not in title, title
 
 
 def test_figures_of_a_real_tiny_atlas(tmp_path):
