@@ -49,7 +49,9 @@ rule compare:
 
 rule point:
     """One of the paper's point figures: `stickslip point` with all exponents and their
-    running history, the JSON result and the point's figures in results/NAME/."""
+    running history, the JSON result and the point's figures in results/NAME/. Exit 3 (the
+    point was computed but did not end well: escaped, out of time) is a result, kept with its
+    status in the JSON."""
     output:
         json=f"{RESULTS}/{{point}}/point.json",
         figures=[f"{RESULTS}/{{point}}/{fig}.{fmt}" for fig in plan.POINT_FIGURES for fmt in plan.POINT_FORMATS],
@@ -62,6 +64,7 @@ rule point:
         outdir=lambda wildcards: f"{RESULTS}/{wildcards.point}",
     shell:
         "stickslip point {params.args} --json --history --plot {params.outdir} > {output.json} 2> {log}"
+        " || test $? -eq 3"
 
 
 onsuccess:
