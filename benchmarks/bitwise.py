@@ -37,7 +37,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from stickslip_core.atlas import differences
+from stickslip_core.atlas import VOLATILE_ATTRS, differences
 from stickslip_core.point import compute_point
 from stickslip_core.settings import Settings
 
@@ -45,6 +45,7 @@ ROOT = Path(__file__).resolve().parent.parent
 OUT = ROOT / "benchmarks" / "out"
 
 SKIP_POINT = {"wall_s", "message"}
+PROVENANCE = (*VOLATILE_ATTRS, "git_commit")              # the commit differs by design
 
 # Fig. 9's point (the stickslip defaults) by each method family; short, so all stay cheap.
 FAMILY_METHODS = ("dp5", "dop853", "rk4", "paper", "ros34pw2", "rodas5p", "auto")
@@ -221,7 +222,7 @@ def compare(before, after):
             if rel not in fa or rel not in fb:
                 rows.append((str(rel), kind, "missing", "before" if rel not in fa else "after"))
                 continue
-            diff = differences(ra / rel, rb / rel)
+            diff = differences(ra / rel, rb / rel, ignore_attrs=PROVENANCE)
             rows.append((str(rel), kind, "identical" if not diff else "differs", "; ".join(diff)))
     return rows, all(r[2] == "identical" for r in rows)
 

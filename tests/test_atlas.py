@@ -323,3 +323,14 @@ def test_git_commit_is_read_from_a_branch_checkout_and_from_a_linked_worktree(tm
     git("worktree", "add", "-q", "-b", "side", str(tmp_path / "wt"))
     assert (tmp_path / "wt" / ".git").is_file() and git_commit(tmp_path / "wt") == head
     assert git_commit(tmp_path / "nothing") == ""
+
+
+def test_a_file_with_a_nan_fill_value_does_not_differ_from_its_copy(tmp_path):
+    """``differences`` compares attributes by value, NaN equal to NaN: a float variable's
+    _FillValue is NaN in every map xarray writes, and a file is identical to its copy."""
+    ds = xr.Dataset({"v": ("x", np.array([1.0, np.nan]))}, coords={"x": [0.1, 0.2]})
+    ds.to_netcdf(tmp_path / "a.nc", engine="h5netcdf")
+    ds.to_netcdf(tmp_path / "b.nc", engine="h5netcdf")
+    assert differences(tmp_path / "a.nc", tmp_path / "b.nc") == []
+    ds.assign(v=("x", np.array([1.0, 2.0]))).to_netcdf(tmp_path / "c.nc", engine="h5netcdf")
+    assert differences(tmp_path / "a.nc", tmp_path / "c.nc") == ["variable v: values differ (bitwise)"]

@@ -250,6 +250,8 @@ def differences(path_a, path_b, ignore_variables=TIMING_VARIABLES, ignore_attrs=
 
 
 def _same(x, y):
-    if isinstance(x, np.ndarray) or isinstance(y, np.ndarray):
-        return np.array_equal(np.asarray(x), np.asarray(y))
-    return x == y
+    """Attribute values equal, a NaN (a float variable's _FillValue) equal to a NaN."""
+    x, y = np.asarray(x), np.asarray(y)
+    if x.dtype.kind in "fc" and y.dtype.kind in "fc":
+        return x.shape == y.shape and np.array_equal(x, y, equal_nan=True)
+    return x.shape == y.shape and bool(np.all(x == y))
