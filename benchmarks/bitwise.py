@@ -22,6 +22,7 @@ Run from the repository root:
 ``benchmarks/out/bitwise_speed.csv``.
 """
 import argparse
+import contextlib
 import csv
 import json
 import os
@@ -82,12 +83,24 @@ def time_points(out, scale=1.0):
     Path(out).write_text(json.dumps(res))
 
 
-def speed(args):
-    work = Path(tempfile.mkdtemp(prefix="stickslip-speed-"))
-    tree = work / "before"
-    subprocess.run(["git", "worktree", "add", "--detach", str(tree), args.before], cwd=ROOT, check=True,
-                   capture_output=True)
+@contextlib.contextmanager
+def _worktree(ref, prefix, keep=False):
+    """(a scratch directory, a detached git worktree of ``ref`` inside it), removed on exit."""
+    work = Path(tempfile.mkdtemp(prefix=prefix))
+    tree = work / "tree"
+    subprocess.run(["git", "worktree", "add", "--detach", str(tree), ref], cwd=ROOT, check=True, capture_output=True)
     try:
+        yield work, tree
+    finally:
+        subprocess.run(["git", "worktree", "remove", "--force", str(tree)], cwd=ROOT, capture_output=True)
+        if keep:
+            print(f"captures kept in {work}")
+        else:
+            shutil.rmtree(work, ignore_errors=True)
+
+
+def speed(args):
+    with _worktree(args.before, "stickslip-speed-") as (work, tree):
         runs = {"before": [], "after": []}
         for r in range(args.repeats):
             for label, src in (("before", tree), ("after", ROOT)):
@@ -111,9 +124,6 @@ def speed(args):
         for row in rows:
             print(" | ".join(str(x) for x in row))
         return 0
-    finally:
-        subprocess.run(["git", "worktree", "remove", "--force", str(tree)], cwd=ROOT, capture_output=True)
-        shutil.rmtree(work, ignore_errors=True)
 
 
 def _exact(a):
@@ -248,11 +258,7 @@ def report(rows, ok, timing=None):
 
 
 def run(args):
-    work = Path(tempfile.mkdtemp(prefix="stickslip-bitwise-"))
-    tree = work / "before"
-    subprocess.run(["git", "worktree", "add", "--detach", str(tree), args.before], cwd=ROOT, check=True,
-                   capture_output=True)
-    try:
+    with _worktree(args.before, "stickslip-bitwise-", keep=args.keep) as (work, tree):
         timing = {}
         for label, src in (("before", tree), ("after", ROOT)):
             cmd = [sys.executable, str(Path(__file__).resolve()), "capture", str(work / label), "--tree", str(src),
@@ -263,12 +269,6 @@ def run(args):
         rows, ok = compare(work / "before", work / "after")
         report(rows, ok, timing)
         return 0 if ok else 1
-    finally:
-        subprocess.run(["git", "worktree", "remove", "--force", str(tree)], cwd=ROOT, capture_output=True)
-        if not args.keep:
-            shutil.rmtree(work, ignore_errors=True)
-        else:
-            print(f"captures kept in {work}")
 
 
 def main(argv=None):

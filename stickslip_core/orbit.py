@@ -175,7 +175,7 @@ class Stepper:
         """Advance z from t0 to t1; returns (status code, t reached). The track record is made
         at each call from the arrays as they are then: a caller may replace one (the section
         buffer grows by replacement)."""
-        track = records.track(self.z, self.acc, self.poinc, self.stats, self.cstate)
+        track = records.Track(self.z, self.acc, self.poinc, self.stats, self.cstate)
         return advance(self.problem, track, float(t0), float(t1), bool(accumulate))
 
 

@@ -45,7 +45,7 @@ def _fixed_step_error(tab, h, T=10.0, with_dense=False):
     poinc = np.zeros((16, 3))
     stats = np.zeros(L.N_STATS, dtype=np.int64)
     problem = records.problem(sysm.sid, p, cfg, icfg, records.scheme(tab, 5.0))
-    track = records.track(z, np.zeros(L.ACC_LOG0 + 1), poinc, stats, np.zeros(L.N_CSTATE))
+    track = records.Track(z, np.zeros(L.ACC_LOG0 + 1), poinc, stats, np.zeros(L.N_CSTATE))
     status, t = advance(problem, track, 0.0, T, True)
     assert status == L.OK and t == T
     err = max(abs(z[0] - math.cos(T)), abs(z[1] + math.sin(T)))

@@ -248,7 +248,7 @@ def _harmonic_fixed_step(h, T=10.0):
     poinc = np.zeros((16, 3))
     stats = np.zeros(L.N_STATS, dtype=np.int64)
     status, t = advance(records.problem(sysm.sid, p, cfg, icfg, SC),
-                        records.track(z, np.zeros(L.ACC_LOG0 + 1), poinc, stats, np.zeros(L.N_CSTATE)), 0.0, T, True)
+                        records.Track(z, np.zeros(L.ACC_LOG0 + 1), poinc, stats, np.zeros(L.N_CSTATE)), 0.0, T, True)
     assert status == L.OK and t == T and stats[L.N_DECOMP] == stats[L.N_STEPS]
     k = stats[L.N_STORED]
     t_exact = np.pi / 2 + 2 * np.pi * np.arange(k)      # x = cos t crosses 0 downwards
@@ -685,7 +685,7 @@ def _harmonic_rodas(h, T=10.0):
     poinc = np.zeros((16, 3))
     stats = np.zeros(L.N_STATS, dtype=np.int64)
     status, t = advance(records.problem(sysm.sid, p, cfg, icfg, SC5),
-                        records.track(z, np.zeros(L.ACC_LOG0 + 1), poinc, stats, np.zeros(L.N_CSTATE)), 0.0, T, True)
+                        records.Track(z, np.zeros(L.ACC_LOG0 + 1), poinc, stats, np.zeros(L.N_CSTATE)), 0.0, T, True)
     assert status == L.OK and t == T
     k = stats[L.N_STORED]
     t_exact = np.pi / 2 + 2 * np.pi * np.arange(k)

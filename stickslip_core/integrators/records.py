@@ -4,8 +4,8 @@ family it may use) and the arrays the call updates (``Track``).
 Every method family (explicit Runge-Kutta, Rosenbrock, the per-step switch between them, the
 event-driven exact model) runs through ``driver.advance(problem, track, t0, t1, accumulate)``
 with these two records; numba passes named tuples of arrays as structs, so the kernels read
-``scheme.A`` instead of twenty positional arrays. Python builds them here and only
-here (``scheme``, ``problem``), from the tableaus and the settings arrays of ``layout``.
+``scheme.A`` instead of twenty positional arrays. Python builds a Scheme and a Problem here only
+(``scheme``, ``problem``, which check what they get), a Track with its constructor.
 """
 from collections import namedtuple
 
@@ -63,8 +63,3 @@ def problem(sid, p, cfg, icfg, explicit, stiff=None):
         raise ValueError(f"cfg and icfg must have {L.N_CFG} and {L.N_ICFG} slots (integrators.layout)")
     return Problem(int(sid), np.ascontiguousarray(p, dtype=np.float64), cfg, icfg, explicit,
                    explicit if stiff is None else stiff)
-
-
-def track(z, acc, poinc, stats, cstate):
-    """The ``Track`` record of arrays a call updates."""
-    return Track(z, acc, poinc, stats, cstate)
