@@ -518,6 +518,8 @@ def _atlas_title(ds, what, swept):
     if not isinstance(scene, str) or "\n" in scene or len(scene) > 60:
         scene = ""      # the scene's YAML text, not its name
     head = f"{scene}: {what}" if isinstance(scene, str) and scene else what
+    if isinstance(ds.attrs.get("slice"), str):      # stickslip render --sel: the line of a 2-D atlas
+        head += f" at {ds.attrs['slice']}"
     if ds.attrs.get("system") in ("stickslip", "stickslip_exact"):
         head += f"; {model_name(ds)}"
     # eps is not a parameter of dry friction (the exact model accepts and ignores it)

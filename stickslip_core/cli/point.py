@@ -65,6 +65,13 @@ def add_parser(sub):
                                      "(default: the system's, below)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="any other setting (see stickslip_core.settings.Settings), repeatable")
+    p.add_argument("--from", dest="from_atlas", metavar="ATLAS",
+                   help="recompute a cell of this atlas from its stored scene and the cell's stored start "
+                        "state (with --at); says whether the result is bitwise the stored one. The system, "
+                        "parameters and settings are the atlas's: -p, --x0 and the settings options are refused")
+    p.add_argument("--at", action="append", default=[], metavar="NAME=VALUE[,NAME=VALUE]",
+                   help="with --from: the cell nearest to these values of the swept parameters")
+    p.add_argument("--branch", help="with --from: the follow branch (up or down) of an atlas that has both")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--history", action="store_true", help="include the exponents' running history in the JSON")
     p.add_argument("--plot", metavar="DIR", help="write the point figures (PNG and PDF) into DIR")
@@ -91,9 +98,53 @@ def settings_from_args(args):
     return Settings.from_dict(d, field_prefix="settings")
 
 
+def from_atlas(args):
+    """The point of ``--from ATLAS --at ...``: (system, params, x0, settings, view, index)."""
+    from ..explore.views import AtlasView
+    given = [o for o, v in (("-p", args.param), ("--x0", args.x0), ("--set", args.set)) if v] + \
+        [f"--{k}" for k in ("transient", "time", "exponents", "method", "rtol", "atol", "h", "section")
+         if getattr(args, k) is not None]
+    if given or args.system != "stickslip":
+        raise InputError(given[0] if given else "--system", "not with --from: the atlas's scene gives the system, parameters and settings",
+                         "--from ATLAS --at NAME=VALUE alone (the scene stored in the atlas decides the rest)")
+    if not args.at:
+        raise InputError("--at", "missing with --from", "NAME=VALUE for each swept parameter of the atlas")
+    view = AtlasView(args.from_atlas, "cli", field="--from")
+    at = _pairs([item for text in args.at for item in text.split(",") if item.strip()], "--at")
+    try:
+        at = {k: float(v) for k, v in at.items()}
+    except ValueError:
+        raise InputError("--at", f"not numbers: {at}", "NAME=VALUE with a number") from None
+    index = view.nearest(at)
+    params, x0 = view.recompute_inputs(index, args.branch)
+    return view.scene.system, params, x0, view.scene.settings, view, index
+
+
+def _report_recomputed(view, index, branch, result, x0):
+    """One line on stderr: the recomputed cell against the stored one."""
+    record = view.catalogue.record(result, x0, result.wall_s)
+    diffs = view.compare_record(index, branch, record)
+    cell = ", ".join(f"{d}={float(view.ds[d].values[i]):.10g}" for d, i in zip(view.swept, index))
+    if diffs:
+        text = "; ".join(f"{d['name']}: stored {d['stored']}, recomputed {d['recomputed']}" for d in diffs)
+        print(f"stickslip point: the cell {cell} of {view.path.name} recomputed DIFFERS from the stored "
+              f"result: {text}", file=sys.stderr)
+    else:
+        print(f"stickslip point: the cell {cell} of {view.path.name} recomputed: bitwise the stored result "
+              "(every variable but the wall time)", file=sys.stderr)
+
+
 def run(args):
     from ..point import compute_point
     from ..systems import get_system
+    if args.from_atlas:
+        system, params, x0, settings, view, index = from_atlas(args)
+        result = compute_point(system, params, x0, settings)
+        _report_recomputed(view, index, args.branch, result, x0)
+        view.close()
+        return _output(args, result)
+    if args.at or args.branch:
+        raise InputError("--at" if args.at else "--branch", "only with --from", "--from ATLAS --at NAME=VALUE")
     system = get_system(args.system)
     params = system.params(_pairs(args.param, "-p"), field_prefix="-p")
     x0 = None
@@ -108,6 +159,11 @@ def run(args):
                          f"{format_bytes(need)}, this machine has {format_bytes(memory)}",
                          f"max_poincare <= {memory // (8 * (1 + system.dim))}")
     result = compute_point(system, params, x0, settings)
+    return _output(args, result)
+
+
+def _output(args, result):
+    """The point's figures, JSON or summary, and its exit code."""
     if args.plot:
         from ..render import point_figures
         for path in point_figures(result, args.plot):

@@ -22,6 +22,9 @@ def add_parser(sub):
                         "colour (e.g. follow runs over a fixed-initial-condition run)")
     p.add_argument("--coordinate", default="y2",
                    help="state plotted on the bifurcation diagram (default y2, the paper's choice)")
+    p.add_argument("--sel", action="append", default=[], metavar="NAME=VALUE[,NAME=VALUE]",
+                   help="a slice: the grid line nearest to these values of swept parameters (a 2-D atlas "
+                        "with one of its two fixed gives 1-D figures, the sliced value in the title)")
     p.add_argument("--formats", default="png,pdf", help="comma-separated file formats (default png,pdf)")
     p.add_argument("--dpi", type=float, default=150.0, help="PNG resolution (default 150)")
     p.add_argument("--prefix", default="", help="prefix of the file names (default none)")
@@ -62,7 +65,7 @@ def run(args):
             raise InputError(field, f"cannot read {str(p)!r} (damaged?): {' '.join(str(exc).split())[:300]}",
                              "an atlas written by stickslip merge") from None
     path = Path(args.atlas)
-    ds = open_checked(path, "ATLAS")
+    ds = slice_atlas(open_checked(path, "ATLAS"), args.sel)
     overlay = open_checked(args.overlay, "--overlay") if args.overlay else None
     n_swept = len(render.swept_dims(ds))
     n_states = len(render.state_dims(ds)[0]) if "regime" in ds else 0
@@ -85,6 +88,36 @@ def run(args):
         print("stickslip render: no figure applies to this atlas", file=sys.stderr)
         return 1
     return 0
+
+
+def slice_atlas(ds, items):
+    """The atlas at the grid values nearest to ``items`` (NAME=VALUE strings) of its swept
+    parameters; each sliced value becomes a fixed parameter of the titles."""
+    import numpy as np
+
+    from ..render import swept_dims
+    pairs = {}
+    for item in (i for text in items for i in text.split(",") if i.strip()):
+        name, eq, value = item.partition("=")
+        try:
+            pairs[name.strip()] = float(value)
+        except ValueError:
+            raise InputError("--sel", f"expected NAME=VALUE with a number, got {item!r}", "NAME=VALUE") from None
+        if not eq:
+            raise InputError("--sel", f"expected NAME=VALUE, got {item!r}", "NAME=VALUE")
+    if not pairs:
+        return ds
+    swept = swept_dims(ds)
+    for name in pairs:
+        if name not in swept:
+            raise InputError("--sel", f"{name!r} is not a swept parameter of the atlas", ", ".join(swept))
+    if len(pairs) >= len(swept):
+        raise InputError("--sel", f"slices every swept parameter {swept}", "at most all but one of them")
+    ds = ds.sel(pairs, method="nearest")
+    for name in pairs:
+        ds.attrs[name] = float(np.asarray(ds[name].values))
+    ds.attrs["slice"] = ", ".join(f"{name} = {ds.attrs[name]:.6g}" for name in pairs)
+    return ds
 
 
 def _applies(name, ds, n_swept, n_states):
