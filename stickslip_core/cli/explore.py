@@ -22,6 +22,7 @@ def add_parser(sub):
                         "cells' figures (default ./explore-scenes)")
     p.add_argument("--workers", type=int, default=1,
                    help="recomputations and box sweeps running at once, each in its own process (default 1)")
+    p.add_argument("--log-requests", action="store_true", help="log every request (default: refusals and errors)")
     p.add_argument("--no-browser", action="store_true", help="print the URL only; do not open a browser")
     return p
 
@@ -33,7 +34,8 @@ def run(args):
         raise InputError("--workers", f"{args.workers}", "1..64")
     from ..explore.server import Explorer
     try:
-        explorer = Explorer(args.atlases, args.scenes, workers=args.workers, port=args.port)
+        explorer = Explorer(args.atlases, args.scenes, workers=args.workers, port=args.port,
+                            verbose=args.log_requests)
     except OSError as exc:
         if exc.filename is None:        # the port, not a file
             raise InputError("--port", f"{args.port}: {exc.strerror}", "a free port, or 0") from None

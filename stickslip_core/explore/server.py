@@ -59,7 +59,8 @@ def _b64(a):
 class Explorer:
     """The server's state: the atlases, the jobs, the token and the scene directory."""
 
-    def __init__(self, atlases, scenes_dir, workers=1, port=0, token=None):
+    def __init__(self, atlases, scenes_dir, workers=1, port=0, token=None, verbose=False):
+        self.verbose = verbose          # log every request (else refusals and errors only)
         self.views = {}
         for i, path in enumerate(atlases):
             v = AtlasView(path, f"a{i}", field=f"ATLAS[{i}]")
@@ -250,6 +251,10 @@ def _handler(explorer):
 
     class Handler(BaseHTTPRequestHandler):
         server_version = f"stickslip-explore/{__version__}"
+
+        def log_request(self, code="-", size="-"):
+            if explorer.verbose or not str(code).startswith(("2", "3")):
+                super().log_request(code, size)
 
         def log_message(self, fmt, *args):
             text = fmt % args

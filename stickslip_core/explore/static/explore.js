@@ -44,7 +44,9 @@ function floats(b64) {
 function el(tag, attrs = {}, ...children) {
   const e = document.createElement(tag);
   for (const [k, v] of Object.entries(attrs)) {
-    if (k === "class") e.className = v; else e.setAttribute(k, v);
+    if (k === "class") e.className = v;
+    else if (k === "background") e.style.background = v;     // CSSOM: the policy refuses style attributes
+    else e.setAttribute(k, v);
   }
   for (const c of children) e.append(c);
   return e;
@@ -95,7 +97,7 @@ function legend(key, values) {
     const present = new Set();
     for (const v of values) if (!Number.isNaN(v)) present.add(v | 0);
     for (const c of [...present].sort((a, b) => a - b)) {
-      box.append(el("span", {}, el("span", { class: "sw", style: `background:${key.colours[c]}` }),
+      box.append(el("span", {}, el("span", { class: "sw", background: key.colours[c] }),
                     key.names[c] ?? String(c)));
     }
   } else {
@@ -174,8 +176,12 @@ class MapPanel {
       if (this.swept.length === 1 && this.meta.has_poincare) {
         const names = this.meta.state_names;
         const coord = names[this.meta.poincare_pair[0]];
-        const b = await api("/api/bifurcation", { atlas: this.meta.key, coordinate: coord, branch: this.branch });
-        this.bif = { x: floats(b.x), y: floats(b.y), coordinate: coord };
+        // every branch drawn (up blue, down red, as the rendered diagrams); the selector picks the strip's
+        this.bif = { coordinate: coord, sets: [] };
+        for (const branch of (this.meta.branches.length ? this.meta.branches : [null])) {
+          const b = await api("/api/bifurcation", { atlas: this.meta.key, coordinate: coord, branch });
+          this.bif.sets.push({ x: floats(b.x), y: floats(b.y), branch });
+        }
       }
     }
   }
@@ -215,12 +221,14 @@ class MapPanel {
 
   drawCurve(ctx) {
     // a 1-D atlas: the bifurcation diagram (stored section points) or lambda1 against the parameter
-    let xs, ys;
-    if (this.bif) { xs = this.bif.x; ys = this.bif.y; } else if (this.layers.lambda1) {
-      ys = this.layers.lambda1.values; xs = Float32Array.from(this.swept[0].values);
-    } else return;
-    let lo = Infinity, hi = -Infinity;
-    for (const v of ys) if (Number.isFinite(v)) { lo = Math.min(lo, v); hi = Math.max(hi, v); }
+    let sets;
+    if (this.bif) sets = this.bif.sets;
+    else if (this.layers.lambda1) sets = [{ x: Float32Array.from(this.swept[0].values), y: this.layers.lambda1.values }];
+    else return;
+    let lo = Infinity, hi = -Infinity, n = 0;
+    for (const set of sets) {
+      for (const v of set.y) if (Number.isFinite(v)) { lo = Math.min(lo, v); hi = Math.max(hi, v); n++; }
+    }
     if (!Number.isFinite(lo)) return;
     if (hi === lo) { hi += 0.5; lo -= 0.5; }
     const pad = 0.04 * (hi - lo);
@@ -232,13 +240,17 @@ class MapPanel {
       const a = values[k], b = values[k + 1] ?? a;
       return b === a ? k : k + (x - a) / (b - a);
     };
-    ctx.fillStyle = "rgba(20, 20, 20, 0.55)";
-    let last = NaN, li = 0;
-    for (let n = 0; n < xs.length; n++) {
-      if (!Number.isFinite(ys[n])) continue;
-      if (xs[n] !== last) { last = xs[n]; li = idx(xs[n]); }
-      const X = this.px(li), Y = MARGIN.top + this.h * (1 - (ys[n] - this.yRange[0]) / (this.yRange[1] - this.yRange[0]));
-      ctx.fillRect(X - 0.6, Y - 0.6, 1.3, 1.3);
+    const colours = { up: "rgba(31, 119, 180, 0.6)", down: "rgba(214, 39, 40, 0.6)" };
+    const r = n < 5000 ? 1.6 : 0.65;           // dots: visible when few, a cloud when many
+    for (const set of sets) {
+      ctx.fillStyle = colours[set.branch] || "rgba(20, 20, 20, 0.55)";
+      let last = NaN, li = 0;
+      for (let k = 0; k < set.x.length; k++) {
+        if (!Number.isFinite(set.y[k])) continue;
+        if (set.x[k] !== last) { last = set.x[k]; li = idx(set.x[k]); }
+        const X = this.px(li), Y = MARGIN.top + this.h * (1 - (set.y[k] - this.yRange[0]) / (this.yRange[1] - this.yRange[0]));
+        ctx.fillRect(X - r, Y - r, 2 * r, 2 * r);
+      }
     }
   }
 
