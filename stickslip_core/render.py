@@ -1183,7 +1183,8 @@ _KIND_COLOURS = {"cycle": ("tab:blue", "tab:cyan", "tab:green", "tab:olive", "na
                  "aperiodic": ("tab:orange", "gold"), "escaped": ("0.85",), "failed": ("k",)}
 
 
-def _attractor_colours(b):
+def attractor_colours(b):
+    """One colour per attractor of a ``basins_dataset``: a palette per kind, in catalogue order."""
     used, out = {}, []
     for kind in b.attractor_kind.values:
         pal = _KIND_COLOURS.get(str(kind), ("0.5",))
@@ -1193,7 +1194,8 @@ def _attractor_colours(b):
     return out
 
 
-def _attractor_label(b, j, frac=None, err=None):
+def attractor_label(b, j, frac=None, err=None):
+    """``#j kind (period p)``, and with ``frac`` its basin fraction +- ``err``."""
     kind, per = str(b.attractor_kind.values[j]), int(b.attractor_period.values[j])
     saddle = "attractor_stable" in b and not int(b.attractor_stable.values[j])
     name = f"#{j} {kind}" + (f" (period {per}{', unstable' if saddle else ''})" if kind == "cycle" else "")
@@ -1225,7 +1227,7 @@ def make_basin_map(ds):
                          "a scene sweeping two states, e.g. {state: y1, ...} and {state: y2, ...}")
     b = basins_dataset(ds)
     x, y = swept
-    colours = _attractor_colours(b)
+    colours = attractor_colours(b)
     m = len(colours)
     fig = _figure(7.4, 5.8)
     ax = fig.add_subplot()
@@ -1236,7 +1238,7 @@ def make_basin_map(ds):
     ax.set_xlabel(tex(x))
     ax.set_ylabel(tex(y))
     handles = [Patch(facecolor=colours[j], edgecolor="0.4", lw=0.4,
-                     label=_attractor_label(b, j, float(b.fraction.values[j]), float(b.fraction_error.values[j])))
+                     label=attractor_label(b, j, float(b.fraction.values[j]), float(b.fraction_error.values[j])))
                for j in range(m)]
     ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, framealpha=0.9)
     ent = ""
@@ -1265,7 +1267,7 @@ def make_basin_fractions(ds, overlay=None, coordinate="y2"):
                          f"sweeps parameters {params} and states {states}", "a scene sweeping one parameter and states")
     par = params[0]
     b = basins_dataset(ds, along=par)
-    colours = _attractor_colours(b)
+    colours = attractor_colours(b)
     x = np.asarray(ds[par].values, float)
     f = np.asarray(b.fraction.values, float)            # (par, attractor)
     fig = _figure(9, 7.0 if overlay is not None else 4.6)
@@ -1283,7 +1285,7 @@ def make_basin_fractions(ds, overlay=None, coordinate="y2"):
         top.legend(fontsize=7, loc="best")
         top.grid(alpha=0.25)
     ax = axes[-1]
-    ax.stackplot(x, f.T, colors=colours, labels=[_attractor_label(b, j) for j in range(f.shape[1])], alpha=0.85)
+    ax.stackplot(x, f.T, colors=colours, labels=[attractor_label(b, j) for j in range(f.shape[1])], alpha=0.85)
     base = np.cumsum(f, axis=1)
     n_cells = int(np.prod([ds.sizes[d] for d in states]))
     for j in range(f.shape[1] - 1):              # the error of a cumulative share F: sqrt(F (1 - F) / N)

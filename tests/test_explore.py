@@ -1,7 +1,6 @@
 """The explorer: a cell recomputed bitwise from the stored scene, box scenes, the server's refusals
 (no token, a foreign Origin, a rebinding Host, a path from the client), and the page in a real
 headless Chromium (hover, click, recompute, box, two atlases, a 201 x 201 atlas)."""
-import copy
 import json
 import os
 import subprocess
@@ -9,37 +8,21 @@ import sys
 import time
 import urllib.error
 import urllib.request
-from dataclasses import replace
 from pathlib import Path
 
 import h5py
 import numpy as np
 import pytest
-import xarray as xr
 
-from stickslip_core.atlas import merge_chunks, open_atlas
+from harness import synthetic
+from stickslip_core.atlas import open_atlas
 from stickslip_core.explore.jobs import recompute_cell
 from stickslip_core.explore.server import Explorer
 from stickslip_core.explore.views import AtlasView
-from stickslip_core.point import compute_point
-from stickslip_core.regimes import REGIMES
-from stickslip_core.scene import Scene, example_scene_path, load_scene
-from stickslip_core.sweep import run_chunk
+from stickslip_core.scene import Scene, load_scene
 
 ROOT = Path(__file__).resolve().parents[1]
 CI = os.environ.get("CI", "").lower() == "true"
-
-
-def _atlas(doc, out, compute=None):
-    scene = Scene(doc)
-    chunk = out.with_suffix(".chunk.nc")
-    run_chunk(scene, 0, 1, chunk, progress="none", compute=compute)
-    merge_chunks([chunk], out)
-    return out
-
-
-def _tiny_doc():
-    return copy.deepcopy(load_scene(example_scene_path()).document)
 
 
 @pytest.fixture(scope="module")
@@ -47,15 +30,15 @@ def atlases(tmp_path_factory):
     """The packaged tiny map (smoothed friction), its dry-friction twin over the same grid, and a
     1-D follow-both line (each point starts from the previous one's end)."""
     d = tmp_path_factory.mktemp("atlases")
-    tiny = _atlas(_tiny_doc(), d / "tiny.nc")
-    dry = _tiny_doc()
+    tiny = synthetic.build(synthetic.tiny_document(), d / "tiny.nc")
+    dry = synthetic.tiny_document()
     dry.update(name="tiny_dry", system="stickslip_exact", params={})
     dry["settings"]["method"] = "exact"
-    dry = _atlas(dry, d / "tiny_dry.nc")
-    line = _tiny_doc()
+    dry = synthetic.build(dry, d / "tiny_dry.nc")
+    line = synthetic.tiny_document()
     line.update(name="line", params={"eps": 100.0, "gamma": 0.3}, mode="follow", follow={"direction": "both"},
                 sweep=[{"param": "xi2", "linspace": [0.8, 1.6, 4]}])
-    line = _atlas(line, d / "line.nc")
+    line = synthetic.build(line, d / "line.nc")
     return {"tiny": tiny, "dry": dry, "line": line}
 
 
@@ -92,6 +75,23 @@ def test_a_stored_value_that_the_recomputation_does_not_give_is_named_with_both_
     assert res["ok"] and not res["same"]
     assert [d["name"] for d in res["differences"]] == ["lambda_max"]
     assert res["differences"][0]["max_abs"] == pytest.approx(1e-9, rel=1e-3)
+
+
+def test_a_basin_atlas_gets_a_basin_layer_split_on_the_line_x_equals_zero(tmp_path):
+    """The bistable flow x' = x - x^3, y' = -y: the cells left of x = 0 are one attractor's basin,
+    those right of it the other's (the analytic boundary), with fractions 11/21 and 10/21."""
+    doc = {"name": "bistable", "system": "bistable",
+           "sweep": [{"state": "x", "linspace": [-1.05, 0.95, 21]}, {"state": "y", "linspace": [-1.0, 1.0, 11]}],
+           "needs": ["poincare"], "settings": {"transient": 20, "time": 20, "stop_when_periodic": True}}
+    view = AtlasView(synthetic.build(doc, tmp_path / "bistable.nc"), "a0")
+    assert "basin" in view.meta()["layers"]
+    ids, key = view.layer("basin")
+    x = view.ds.x.values
+    assert ids.shape == (11, 21)                        # (y, x), as every 2-D layer
+    left, right = np.unique(ids[:, x < 0]), np.unique(ids[:, x > 0])
+    assert len(left) == 1 and len(right) == 1 and left[0] != right[0]
+    assert key["names"][int(left[0])].endswith(f"{11 / 21:.3f} +- {np.sqrt(11 / 21 * 10 / 21 / 231):.3f}")
+    assert all("equilibrium" in n for n in key["names"]) and all(c.startswith("#") for c in key["colours"])
 
 
 def test_a_box_scene_keeps_the_settings_and_spans_the_box(atlases):
@@ -255,24 +255,6 @@ def test_render_sel_draws_a_line_of_a_two_parameter_atlas_with_the_value_in_the_
 # -- the page in a real browser
 
 
-def _synthetic_big(path, n=201):
-    """A 201 x 201 atlas written by the package's own sweep and merge, each point's result a
-    cheap function of its parameters (the point kernel replaced), to time the page."""
-    doc = _tiny_doc()
-    doc.update(name="big", needs=["regime", "lambda_max"],
-               sweep=[{"param": "xi2", "linspace": [0.8, 1.6, n]}, {"param": "gamma", "logspace": [0.03, 3.0, n]}])
-    scene = Scene(doc)
-    base = compute_point(scene.system, scene.params, scene.x0, replace(scene.settings, time=5.0, transient=0.0,
-                                                                        max_time=5.0))
-
-    def fake(system, params, x0, settings):
-        lam = np.sin(7 * params["xi2"]) * np.cos(3 * np.log(params["gamma"])) * 0.05
-        regime = "chaotic" if lam > 0.02 else "periodic"
-        return replace(base, regime=regime, regime_code=REGIMES.index(regime), exponents=np.array([lam]),
-                       exponents_stderr=np.array([1e-4]), period=0 if regime == "chaotic" else 1)
-    return _atlas(doc, path, compute=fake)
-
-
 @pytest.fixture(scope="module")
 def browser():
     from harness import browser as B
@@ -399,7 +381,7 @@ def test_a_box_computed_from_the_page_joins_it_as_a_new_atlas(browser, atlases, 
 
 def test_a_201_by_201_atlas_opens_in_the_browser_in_under_5_s(browser, tmp_path):
     driver, B = browser
-    big = _synthetic_big(tmp_path / "big.nc")
+    big = synthetic.synthetic_map(tmp_path / "big.nc", 201)
     ex = Explorer([big], tmp_path / "scenes").start()
     try:
         seconds = _open(driver, ex)

@@ -34,6 +34,8 @@ SCRIPTS = {
                      "(docs/basins.md)"),
     "bitwise": Script("benchmarks/bitwise.py",
                       "bitwise before/after of the default run's atlases and the paper's points at two commits"),
+    "explore": Script("benchmarks/explore.py",
+                      "the explorer: start-up, bytes and page-ready time for 201^2 to 1000^2 atlases (docs/explore.md)"),
     "continuation": Script("benchmarks/continuation.py",
                            "continuation of cycles against independent truth, and its cost (docs/continuation.md)"),
     "cost-model": Script("benchmarks/cost_model.py",

@@ -14,17 +14,21 @@ import math
 import threading
 from pathlib import Path
 
+import matplotlib
 import numpy as np
+from matplotlib.colors import to_hex
 
 from ..atlas import check_atlas, model_name, open_atlas
 from ..catalogue import STATUS, TIMING_VARIABLES, Catalogue
 from ..compare import AGREEMENT, agreement
 from ..errors import InputError
 from ..regimes import REGIMES
-from ..render import REGIME_COLOURS, chaos_norm, fixed_params, poincare_pair, swept_dims
+from ..attractors import basins_dataset
+from ..render import (REGIME_COLOURS, attractor_colours, attractor_label, chaos_norm, fixed_params, poincare_pair,
+                      state_dims, swept_dims)
 from ..scene import MAX_AXIS_POINTS, Scene
 
-LAYERS = ("lambda1", "regime", "period", "status")
+LAYERS = ("lambda1", "regime", "period", "status", "basin")
 MAX_BOX_POINTS = 1_000_000          # cells of a box scene (a 1000 x 1000 grid)
 MAX_CELL_POINTS = 4096              # Poincare points of one cell sent to the page
 STATUS_COLOURS = {"ok": "#31a354", "escaped": "#7f7f7f", "error": "#000000"}
@@ -34,15 +38,10 @@ PERIOD_COLOURS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564
                   "#17becf", "#aec7e8", "#ffbb78", "#98df8a")
 
 
-def _hex(rgba):
-    return "#" + "".join(f"{int(round(255 * c)):02x}" for c in rgba[:3])
-
-
 def diverging_lut(n=256):
     """The chaos map's colours (matplotlib's RdBu_r, as ``render.make_chaos_map``) as n hex strings."""
-    import matplotlib
     cmap = matplotlib.colormaps["RdBu_r"]
-    return [_hex(cmap(i / (n - 1))) for i in range(n)]
+    return [to_hex(cmap(i / (n - 1))) for i in range(n)]
 
 
 def _finite(v):
@@ -96,7 +95,8 @@ class AtlasView:
         names = list(self.scene.system.state_names)
         section = self.scene.settings.section or self.scene.system.default_section
         sec_name = section.split("=")[0].strip()
-        pair = poincare_pair(names, names.index(sec_name)) if sec_name in names else (0, 1)
+        # a planar flow's section is a line: its points are drawn in the plane itself
+        pair = poincare_pair(names, names.index(sec_name)) if sec_name in names and len(names) >= 3 else (0, 1)
         return {
             "key": self.key, "label": self.label, "title": self.scene.title, "scene": self.scene.name,
             "system": self.scene.system.name, "model": model_name(self.ds), "swept": swept,
@@ -108,6 +108,9 @@ class AtlasView:
         }
 
     def _has(self, name):
+        if name == "basin":         # a basin map: two swept initial states and their section sets
+            return len(self.swept) == 2 and not self.branches and "poincare" in self.ds and \
+                len(state_dims(self.ds)[0]) == 2
         if name == "lambda1":
             return "lambda_max" in self.ds or "spectrum" in self.ds
         return name in self.ds
@@ -149,6 +152,16 @@ class AtlasView:
             v = self._grid(ds["status_code"], branch).astype(np.float32)
             return v, {"kind": "categories", "names": list(STATUS),
                        "colours": [STATUS_COLOURS.get(s, "#e41a1c") for s in STATUS], "label": "status"}
+        if name == "basin":
+            with open_atlas(self.path, decode=False) as raw:
+                b = basins_dataset(raw.load())
+            v = self._grid(b.attractor_id, None).astype(np.float32)
+            v[v < 0] = np.nan
+            m = b.sizes["attractor"]
+            return v, {"kind": "categories", "label": "basin",
+                       "names": [attractor_label(b, j, float(b.fraction.values[j]), float(b.fraction_error.values[j]))
+                                 for j in range(m)],
+                       "colours": [to_hex(c) for c in attractor_colours(b)]}
         v = self._grid(ds["period"], branch).astype(np.float32)
         top = int(np.nanmax(v)) if np.isfinite(v).any() else 0
         names = ["not periodic"] + [str(k) for k in range(1, top + 1)]
