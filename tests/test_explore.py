@@ -15,13 +15,13 @@ import numpy as np
 import pytest
 
 from harness import synthetic
+from harness.workers import sleeper
 from stickslip_core.atlas import open_atlas
 from stickslip_core.explore.jobs import recompute_cell
 from stickslip_core.explore.server import Explorer
 from stickslip_core.explore.views import AtlasView
 from stickslip_core.scene import Scene, load_scene
 
-ROOT = Path(__file__).resolve().parents[1]
 CI = os.environ.get("CI", "").lower() == "true"
 
 
@@ -118,6 +118,47 @@ def test_a_box_outside_what_a_scene_allows_is_refused_by_field(atlases, box, num
     with pytest.raises(InputError) as exc:
         view.box_scene(box, num)
     assert exc.value.field == field
+
+
+# -- the workers
+
+
+def _wait(jobs, job, states, timeout=60):
+    t = time.perf_counter()
+    while jobs.get(job.id).state not in states:
+        assert time.perf_counter() - t < timeout, f"job {job.id} still {job.state}"
+        time.sleep(0.05)
+    return jobs.get(job.id)
+
+
+def test_one_job_per_cell_a_second_cell_does_not_wait_and_cancel_ends_the_worker(tmp_path):
+    from stickslip_core.explore.jobs import Jobs
+    jobs = Jobs(tmp_path / "jobs", workers=2)
+    try:
+        a = jobs.submit("cell", ("cell", "a0", (1, 2)), sleeper, (60.0,))
+        assert jobs.submit("cell", ("cell", "a0", (1, 2)), sleeper, (60.0,)) is a    # the same cell: its job
+        b = jobs.submit("cell", ("cell", "a0", (3, 4)), sleeper, (0.2,))
+        _wait(jobs, b, ("done",))                    # another cell: done while the first still runs
+        assert jobs.get(a.id).state == "running" and jobs.get(b.id).result == {"ok": True, "slept": 0.2}
+        assert jobs.cancel(a.id).state == "cancelled"
+        assert not a.process.is_alive() and a.process.exitcode is not None     # ended, and reaped
+        c = jobs.submit("cell", ("cell", "a0", (1, 2)), sleeper, (0.1,))             # a new job after a cancel
+        assert c is not a and _wait(jobs, c, ("done",)).state == "done"
+    finally:
+        jobs.close()
+
+
+def test_workers_beyond_the_limit_queue_and_start_in_turn(tmp_path):
+    from stickslip_core.explore.jobs import Jobs
+    jobs = Jobs(tmp_path / "jobs", workers=1)
+    try:
+        a = jobs.submit("cell", ("cell", "a0", (0,)), sleeper, (0.5,))
+        b = jobs.submit("cell", ("cell", "a0", (1,)), sleeper, (0.1,))
+        assert jobs.get(b.id).state == "queued"
+        _wait(jobs, b, ("done",))
+        assert jobs.get(a.id).ended <= jobs.get(b.id).started
+    finally:
+        jobs.close()
 
 
 # -- the server's doors
