@@ -32,7 +32,8 @@ def atlases(tmp_path_factory):
     d = tmp_path_factory.mktemp("atlases")
     tiny = synthetic.build(synthetic.tiny_document(), d / "tiny.nc")
     dry = synthetic.tiny_document()
-    dry.update(name="tiny_dry", system="stickslip_exact", params={})
+    dry.update(name="tiny_dry", system="stickslip_exact", params={},
+               title="Tiny xi2 x gamma map of the stick-slip oscillator (dry friction, short times)")
     dry["settings"]["method"] = "exact"
     dry = synthetic.build(dry, d / "tiny_dry.nc")
     line = synthetic.tiny_document()
@@ -363,6 +364,9 @@ def test_the_page_hovers_clicks_recomputes_and_writes_a_box_in_a_real_browser(br
         lam, se = float(ds.lambda_max.values[i, j]), float(ds.lambda_max_stderr.values[i, j])
         shown = float(tip.split("\u03bb\u2081 = ")[1].split()[0])
         assert abs(shown - lam) <= max(se, 1e-3 * abs(lam), 1e-12)
+        for key in ("a1", "a0-a1"):        # the cursor linked on the other atlas and the difference map
+            assert driver.find_element(By.CSS_SELECTOR, f'.panel[data-key="{key}"]').get_attribute(
+                "data-cursor") == f"{i},{j}"
         _shot(driver, "hover", tmp_path)
 
         ActionChains(driver).move_to_element_with_offset(ov, dx, dy).click().perform()

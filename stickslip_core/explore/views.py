@@ -101,7 +101,8 @@ class AtlasView:
             "key": self.key, "label": self.label, "title": self.scene.title, "scene": self.scene.name,
             "system": self.scene.system.name, "model": model_name(self.ds), "swept": swept,
             "branches": self.branches, "layers": [n for n in LAYERS if self._has(n)],
-            "fixed": {k: _finite(v) for k, v in fixed_params(self.ds, exclude=self.swept).items()},
+            "fixed": {k: _finite(v) for k, v in fixed_params(self.ds, exclude=self.swept).items()
+                      if not (k == "eps" and self.scene.system.exact)},     # dry friction ignores eps
             "state_names": names, "section": section, "poincare_pair": list(pair),
             "has_poincare": "poincare" in self.ds, "n_cells": int(np.prod(self.shape)) * max(1, len(self.branches)),
             "mode": self.scene.mode,
@@ -254,8 +255,11 @@ class AtlasView:
                     out[name] = _floats(cell[name].values)
             if "poincare" in cell:
                 p = np.asarray(cell.poincare.values, float)
-                p = p[np.isfinite(p).all(axis=1)][:MAX_CELL_POINTS]
+                ok = np.isfinite(p).all(axis=1)
+                t = np.asarray(cell.poincare_t.values, float)[ok]
+                p = p[ok][:MAX_CELL_POINTS]
                 out["poincare"] = [_floats(row) for row in p]
+                out["poincare_t"] = [_finite(t[0]), _finite(t[-1])] if t.size else []
         return out
 
     def cell_params(self, cell):

@@ -123,7 +123,7 @@ class MapPanel {
     this.ny = this.swept.length === 2 ? this.swept[1].values.length : 1;
     this.branch = meta.branches.length ? meta.branches[0] : null;
     this.layerName = this.diff ? "agreement" : (meta.layers.includes("lambda1") ? "lambda1" : meta.layers[0]);
-    const w = 480;
+    const w = options.width || 480;
     this.w = w;
     this.h = this.swept.length === 2 ? Math.round(Math.min(480, Math.max(240, w * this.ny / this.nx))) : 260;
     this.strip = this.swept.length === 1 ? 16 : 0;
@@ -154,6 +154,7 @@ class MapPanel {
     }
     this.root.append(controls);
     const W = this.w + MARGIN.left + MARGIN.right, H = this.h + this.strip + MARGIN.top + MARGIN.bottom;
+    this.root.style.width = `${W}px`;           // titles wrap at the map's width
     this.canvas = el("canvas", { width: W, height: H, class: "map" });
     this.overlay = el("canvas", { width: W, height: H, class: "overlay" });
     this.root.append(el("div", { class: "stack" }, this.canvas, this.overlay));
@@ -360,6 +361,7 @@ class MapPanel {
   clearCursor() { this.cursor = null; this.drawOverlay(); }
 
   drawOverlay() {
+    this.root.dataset.cursor = this.cursor ? this.cursor.join(",") : "";    // read by the tests
     const ctx = this.overlay.getContext("2d");
     ctx.clearRect(0, 0, this.overlay.width, this.overlay.height);
     const sel = activeCell && activeCell.panel === this ? activeCell.index : null;
@@ -482,7 +484,8 @@ async function showCell(panel, index) {
   box.replaceChildren(box.firstChild, el("div", { class: "sub" }, "stored in the atlas"), t);
   if (c.poincare) {
     const cv = el("canvas", { width: 400, height: 230, id: "stored-poincare" });
-    box.append(cv);
+    const span = c.poincare_t.length ? `, t = ${fmt(c.poincare_t[0], 5)} .. ${fmt(c.poincare_t[1], 5)}` : "";
+    box.append(el("div", { class: "sub" }, `section points stored: ${c.poincare.length} of ${c.n_crossings} crossings${span}`), cv);
     drawPoints(cv, c.poincare, m.poincare_pair, m.state_names);
   }
   const status = el("p", { id: "recompute-status" }, "recomputing from the stored scene\u2026");
@@ -572,10 +575,11 @@ async function main() {
   try { info = await api("/api/atlases"); } catch (err) { setStatus(`error: ${err.message}`); return; }
   atlases = info.atlases;
   const maps = document.getElementById("maps");
-  for (const meta of atlases) panels.push(new MapPanel(meta));
+  const width = atlases.length + info.pairs.length > 1 ? 360 : 480;     // two side by side
+  for (const meta of atlases) panels.push(new MapPanel(meta, { width }));
   for (const [a, b] of info.pairs) {
     const ma = atlases.find((x) => x.key === a), mb = atlases.find((x) => x.key === b);
-    panels.push(new MapPanel(ma, { difference: [ma, mb] }));
+    panels.push(new MapPanel(ma, { difference: [ma, mb], width }));
   }
   for (const p of panels) maps.append(p.root);
   await Promise.all(panels.map((p) => p.load()));
