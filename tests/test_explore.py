@@ -95,6 +95,53 @@ def test_a_basin_atlas_gets_a_basin_layer_split_on_the_line_x_equals_zero(tmp_pa
     assert all("equilibrium" in n for n in key["names"]) and all(c.startswith("#") for c in key["colours"])
 
 
+@pytest.fixture(scope="module")
+def bautin(tmp_path_factory):
+    """A one-parameter atlas of the Bautin normal form and the branch of its cycles continued
+    through the fold at lam = -1/4 (``stickslip continue``'s branch file)."""
+    from stickslip_core import continuation as C
+    from stickslip_core.atlas import write_netcdf
+    from stickslip_core.settings import Settings
+    d = tmp_path_factory.mktemp("bautin")
+    doc = {"name": "bautin_line", "system": "bautin", "x0": [1.0, 0.0],
+           "sweep": [{"param": "lam", "linspace": [-0.24, -0.02, 8]}], "needs": ["regime", "poincare"],
+           "settings": {"transient": 60, "time": 30, "max_poincare": 8, "rtol": 1e-10, "atol": 1e-12}}
+    atlas = synthetic.build(doc, d / "line.nc")
+    q = (1 + np.sqrt(1 + 4 * -0.1)) / 2
+    br = C.continue_cycle("bautin", {"lam": -0.1}, [np.sqrt(q), 0.0], 1, "lam", Settings(rtol=1e-10, atol=1e-12),
+                          2 * np.pi, direction=-1, p_min=-0.3, p_max=0.05, ds=0.02, max_points=80)
+    return atlas, write_netcdf(br.to_dataset(), d / "branch.nc")
+
+
+def test_a_continued_branch_lies_on_the_atlas_points_and_is_stable_where_theory_says(bautin, tmp_path):
+    """Brute force against continuation: every stored section point of the atlas (the outer,
+    stable cycle, x = r = sqrt(q), q = (1 + sqrt(1 + 4 lam)) / 2) lies on the branch's stable
+    part; the branch is stable exactly where q > 1/2 (Kuznetsov 2004, sec. 8.3)."""
+    atlas, branch = bautin
+    ex = Explorer([atlas], tmp_path / "scenes", branches=[branch])
+    try:
+        assert ex.atlases()["atlases"][0]["continuation"] == 1
+        (curve,) = ex.continuation({"atlas": ["a0"], "coordinate": ["x"]})["curves"]
+    finally:
+        ex.close()
+    lam, x, stable = np.array(curve["x"]), np.array(curve["y"][0], float), np.array(curve["stable"])
+    assert np.array_equal(stable, x ** 2 > 0.5)
+
+    def radius(lam, sign):          # the cycles r = sqrt(q), q = (1 +- sqrt(1 + 4 lam)) / 2
+        return np.sqrt((1 + sign * np.sqrt(np.maximum(1 + 4 * lam, 0))) / 2)
+    ok = lam < -1e-3
+    assert np.allclose(x[ok], np.where(stable, radius(lam, 1), radius(lam, -1))[ok], atol=1e-6)
+    view = AtlasView(atlas, "a0")
+    for k, lam_k in enumerate(view.ds.lam.values):       # the brute-force points: the outer, stable cycle
+        pts = view.ds.poincare.isel(lam=k).sel(state="x").values
+        pts = pts[np.isfinite(pts)]
+        assert pts.size and np.max(np.abs(pts - radius(lam_k, 1))) < 1e-6
+        assert lam.min() <= lam_k <= lam.max()          # within the branch's range, drawn over them
+    with pytest.raises(Exception) as exc:
+        Explorer([view.path], tmp_path / "s2", branches=[atlas])       # an atlas is not a branch file
+    assert getattr(exc.value, "field", None) == "--branches"
+
+
 def test_a_box_scene_keeps_the_settings_and_spans_the_box(atlases):
     view = AtlasView(atlases["tiny"], "a0")
     scene = view.box_scene({"xi2": [1.0, 1.4], "gamma": [0.1, 1.0]}, {"xi2": 9, "gamma": 7})
@@ -434,5 +481,18 @@ def test_a_201_by_201_atlas_opens_in_the_browser_in_under_5_s(browser, tmp_path)
         _shot(driver, "big", tmp_path)
         print(f"201 x 201 atlas: page ready in {seconds:.2f} s")
         assert seconds < 5.0
+    finally:
+        ex.close()
+
+
+def test_a_continued_branch_is_drawn_over_the_bifurcation_diagram_in_the_browser(browser, bautin, tmp_path):
+    driver, B = browser
+    atlas, branch = bautin
+    ex = Explorer([atlas], tmp_path / "scenes", branches=[branch]).start()
+    try:
+        _open(driver, ex)
+        assert B.console_errors(driver) == []
+        assert driver.execute_script("return panels[0].curves.length") == 1
+        _shot(driver, "branches", tmp_path)
     finally:
         ex.close()

@@ -16,6 +16,9 @@ def add_parser(sub):
                     "a finer scene over it into --scenes (and, on request, computes it). Two atlases over the "
                     "same grid get a map of the cells in which they differ. Ctrl-C stops the server.")
     p.add_argument("atlases", nargs="+", metavar="ATLAS", help="atlas files (as written by 'stickslip merge')")
+    p.add_argument("--branches", nargs="+", default=[], metavar="BRANCH",
+                   help="branch files of 'stickslip continue' drawn over the bifurcation diagram of the "
+                        "one-parameter atlas of the same system and parameter (stable solid, unstable dashed)")
     p.add_argument("--port", type=int, default=0, help="port on 127.0.0.1 (default: a free one)")
     p.add_argument("--scenes", default="explore-scenes", metavar="DIR",
                    help="the only directory the server writes to: box scenes, their atlases, the recomputed "
@@ -35,7 +38,7 @@ def run(args):
     from ..explore.server import Explorer
     try:
         explorer = Explorer(args.atlases, args.scenes, workers=args.workers, port=args.port,
-                            verbose=args.log_requests)
+                            verbose=args.log_requests, branches=args.branches)
     except OSError as exc:
         if exc.filename is None:        # the port, not a file
             raise InputError("--port", f"{args.port}: {exc.strerror}", "a free port, or 0") from None

@@ -28,7 +28,7 @@ import numpy as np
 from .. import __version__
 from ..errors import InputError
 from .jobs import FIGURE_NAMES, Jobs, recompute_cell, sweep_box
-from .views import AtlasView, difference
+from .views import AtlasView, continuation_curves, curves_for, difference
 
 LOOPBACK = "127.0.0.1"
 TOKEN_HEADER = "X-Stickslip-Token"
@@ -59,12 +59,22 @@ def _b64(a):
 class Explorer:
     """The server's state: the atlases, the jobs, the token and the scene directory."""
 
-    def __init__(self, atlases, scenes_dir, workers=1, port=0, token=None, verbose=False):
+    def __init__(self, atlases, scenes_dir, workers=1, port=0, token=None, verbose=False, branches=()):
         self.verbose = verbose          # log every request (else refusals and errors only)
         self.views = {}
         for i, path in enumerate(atlases):
             v = AtlasView(path, f"a{i}", field=f"ATLAS[{i}]")
             self.views[v.key] = v
+        self.curves = {}                # atlas key -> the continued branches drawn over its diagram
+        for path in branches:
+            c = continuation_curves(path)
+            keys = [k for k, v in self.views.items() if v.swept == [c["param"]] and v.scene.system.name == c["system"]]
+            if not keys:
+                raise InputError("--branches", f"{c['label']} continues {c['system']} in {c['param']}: no "
+                                 "one-parameter atlas of that system and parameter is named",
+                                 "an atlas swept over the continuation parameter")
+            for k in keys:
+                self.curves.setdefault(k, []).append(c)
         self.scenes_dir = Path(scenes_dir).resolve()
         self.token = token or secrets.token_urlsafe(24)
         self.jobs = Jobs(self.scenes_dir / ".jobs", workers=workers)
@@ -72,6 +82,7 @@ class Explorer:
         self._registered = set()
         self.httpd = ThreadingHTTPServer((LOOPBACK, port), _handler(self))
         self.httpd.daemon_threads = True
+        self._serving = False
         self.port = self.httpd.server_address[1]
 
     @property
@@ -79,16 +90,19 @@ class Explorer:
         return f"http://{LOOPBACK}:{self.port}/?token={self.token}"
 
     def serve_forever(self):
+        self._serving = True
         self.httpd.serve_forever(poll_interval=0.2)
 
     def start(self):
         """Serve from a background thread (tests, notebooks); ``close`` stops it."""
         t = threading.Thread(target=self.serve_forever, name="explore-http", daemon=True)
+        self._serving = True
         t.start()
         return self
 
     def close(self):
-        self.httpd.shutdown()
+        if self._serving:               # shutdown() waits for a loop that was never started otherwise
+            self.httpd.shutdown()
         self.httpd.server_close()
         self.jobs.close()
         for v in self.views.values():
@@ -131,7 +145,8 @@ class Explorer:
                 if a.swept == b.swept and a.shape == b.shape and not a.branches and not b.branches and \
                         all(np.array_equal(a.ds[d].values, b.ds[d].values) for d in a.swept):
                     pairs.append([a.key, b.key])
-        return {"version": __version__, "atlases": [v.meta() for v in views], "pairs": pairs,
+        metas = [dict(v.meta(), continuation=len(self.curves.get(v.key, ()))) for v in views]
+        return {"version": __version__, "atlases": metas, "pairs": pairs,
                 "scenes_dir": str(self.scenes_dir)}
 
     def layer(self, q):
@@ -164,6 +179,10 @@ class Explorer:
         v = self.view(_one(q, "atlas"))
         x, y = v.bifurcation(_one(q, "coordinate"), _one(q, "branch", None))
         return {"n": int(x.size), "x": _b64(x), "y": _b64(y)}
+
+    def continuation(self, q):
+        v = self.view(_one(q, "atlas"))
+        return {"curves": curves_for(self.curves.get(v.key, []), _one(q, "coordinate"))}
 
     def cell(self, q):
         v = self.view(_one(q, "atlas"))
@@ -246,7 +265,8 @@ def _index(text):
 def _handler(explorer):
     get_routes = {"/api/atlases": lambda q: explorer.atlases(), "/api/layer": explorer.layer,
                   "/api/hover": explorer.hover, "/api/difference": explorer.difference,
-                  "/api/bifurcation": explorer.bifurcation, "/api/cell": explorer.cell, "/api/job": explorer.job}
+                  "/api/bifurcation": explorer.bifurcation, "/api/continuation": explorer.continuation,
+                  "/api/cell": explorer.cell, "/api/job": explorer.job}
     post_routes = {"/api/recompute": explorer.recompute, "/api/cancel": explorer.cancel, "/api/box": explorer.box}
 
     class Handler(BaseHTTPRequestHandler):

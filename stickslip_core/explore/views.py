@@ -379,6 +379,37 @@ def _pad_like(r, s):
     return out
 
 
+def continuation_curves(path, field="--branches"):
+    """A branch file of ``stickslip continue`` as the page draws it: the continuation parameter, the
+    system, and per point the parameter, each section crossing's state and the stability."""
+    import xarray as xr
+    path = Path(path)
+    try:
+        with xr.open_dataset(path, engine="h5netcdf") as ds:
+            if ds.attrs.get("kind") != "branch" or "continuation_parameter" not in ds.attrs:
+                raise InputError(field, f"{path.name} is not a branch file", "a branch.nc of stickslip continue")
+            par = str(ds.attrs["continuation_parameter"])
+            return {"label": f"{path.parent.name}/{path.name}", "system": str(ds.attrs["system"]), "param": par,
+                    "period": int(ds.attrs["period_crossings"]), "states": [str(v) for v in ds.state.values],
+                    "x": _floats(ds[par].values), "stable": [bool(v) for v in ds.stable.values],
+                    "crossings": np.asarray(ds.crossings.transpose("point", "crossing", "state").values, float)}
+    except (OSError, ValueError) as exc:
+        raise InputError(field, f"cannot read {str(path)!r}: {' '.join(str(exc).split())[:200]}",
+                         "a branch.nc of stickslip continue") from None
+
+
+def curves_for(curves, coordinate):
+    """The branches' lines in one state: {label, period, x, y (crossing x point), stable}."""
+    out = []
+    for c in curves:
+        if coordinate not in c["states"]:
+            continue
+        y = c["crossings"][:, :, c["states"].index(coordinate)].T
+        out.append({"label": c["label"], "period": c["period"], "x": c["x"], "stable": c["stable"],
+                    "y": [_floats(row) for row in y]})
+    return out
+
+
 def difference(a, b):
     """The cells in which two atlases over the same grid differ (``compare.agreement``): (codes over
     (y, x), colour key), or None when the grids differ."""

@@ -137,7 +137,10 @@ class MapPanel {
     this.root = el("div", { class: "panel", "data-key": this.diff ? `${this.diff[0].key}-${this.diff[1].key}` : m.key });
     this.root.append(el("h2", {}, title));
     const fixed = Object.entries(m.fixed).map(([k, v]) => `${k}=${fmt(v)}`).join(", ");
-    this.root.append(el("div", { class: "sub" }, `${m.model}; ${m.system}; ${fixed}`));
+    const about = [m.model === m.system ? m.system : `${m.model}; ${m.system}`];
+    if (fixed) about.push(fixed);
+    if (m.continuation) about.push(`${m.continuation} continued branch(es): stable solid, unstable dashed`);
+    this.root.append(el("div", { class: "sub" }, about.join("; ")));
     const controls = el("div", { class: "controls" });
     if (!this.diff) {
       const sel = el("select", { "data-role": "layer" });
@@ -182,6 +185,9 @@ class MapPanel {
         for (const branch of (this.meta.branches.length ? this.meta.branches : [null])) {
           const b = await api("/api/bifurcation", { atlas: this.meta.key, coordinate: coord, branch });
           this.bif.sets.push({ x: floats(b.x), y: floats(b.y), branch });
+        }
+        if (this.meta.continuation) {
+          this.curves = (await api("/api/continuation", { atlas: this.meta.key, coordinate: coord })).curves;
         }
       }
     }
@@ -230,6 +236,9 @@ class MapPanel {
     for (const set of sets) {
       for (const v of set.y) if (Number.isFinite(v)) { lo = Math.min(lo, v); hi = Math.max(hi, v); n++; }
     }
+    for (const c of this.curves || []) {
+      for (const row of c.y) for (const v of row) if (v !== null) { lo = Math.min(lo, v); hi = Math.max(hi, v); }
+    }
     if (!Number.isFinite(lo)) return;
     if (hi === lo) { hi += 0.5; lo -= 0.5; }
     const pad = 0.04 * (hi - lo);
@@ -241,6 +250,8 @@ class MapPanel {
       const a = values[k], b = values[k + 1] ?? a;
       return b === a ? k : k + (x - a) / (b - a);
     };
+    const Y = (v) => MARGIN.top + this.h * (1 - (v - this.yRange[0]) / (this.yRange[1] - this.yRange[0]));
+    this.drawBranches(ctx, idx, Y);
     const colours = { up: "rgba(31, 119, 180, 0.6)", down: "rgba(214, 39, 40, 0.6)" };
     const r = n < 5000 ? 1.6 : 0.65;           // dots: visible when few, a cloud when many
     for (const set of sets) {
@@ -253,6 +264,31 @@ class MapPanel {
         ctx.fillRect(X - r, Y - r, 2 * r, 2 * r);
       }
     }
+  }
+
+  // continued branches (stickslip continue): stable solid, unstable dashed, one line per crossing
+  drawBranches(ctx, idx, Y) {
+    const palette = ["#111", "#2ca02c", "#9467bd", "#8c564b", "#bcbd22"];
+    ctx.save();
+    ctx.beginPath();
+    ctx.rect(MARGIN.left, MARGIN.top, this.w, this.h);
+    ctx.clip();                          // a branch may run past the atlas's grid
+    (this.curves || []).forEach((c, b) => {
+      ctx.strokeStyle = palette[b % palette.length];
+      ctx.lineWidth = 1.4;
+      for (const row of c.y) {
+        for (let k = 1; k < c.x.length; k++) {
+          if (row[k - 1] === null || row[k] === null || c.x[k] === null || c.x[k - 1] === null) continue;
+          ctx.setLineDash(c.stable[k] && c.stable[k - 1] ? [] : [5, 4]);
+          ctx.beginPath();
+          ctx.moveTo(this.px(idx(c.x[k - 1])), Y(row[k - 1]));
+          ctx.lineTo(this.px(idx(c.x[k])), Y(row[k]));
+          ctx.stroke();
+        }
+      }
+      ctx.setLineDash([]);
+    });
+    ctx.restore();
   }
 
   drawAxes(ctx) {
