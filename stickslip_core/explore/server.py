@@ -222,6 +222,8 @@ class Explorer:
         scene = v.box_scene(body.get("box"), body.get("num"))
         self.scenes_dir.mkdir(parents=True, exist_ok=True)
         path = self.scenes_dir / f"{scene.name}.yaml"
+        if path.resolve().parent != self.scenes_dir:       # never outside the directory chosen at start
+            raise Refused(HTTPStatus.FORBIDDEN, "a scene name that leaves the scenes directory")
         tmp = path.with_name(path.name + ".tmp")
         tmp.write_text(scene.to_yaml())
         tmp.replace(path)
@@ -314,6 +316,9 @@ def _handler(explorer):
                 self._json(exc.status, {"error": str(exc)})
             except InputError as exc:
                 self._json(HTTPStatus.BAD_REQUEST, {"error": str(exc), "field": exc.field, "allowed": exc.allowed})
+            except Exception as exc:    # noqa: BLE001 -- one failed answer, logged; the server goes on
+                self.log_error("%s on %s: %s", type(exc).__name__, url.path, exc)
+                self._json(HTTPStatus.INTERNAL_SERVER_ERROR, {"error": f"{type(exc).__name__}: {exc}"})
 
         def do_GET(self):
             self._dispatch(get_routes, lambda q: q)

@@ -11,6 +11,7 @@ names each variable that differs and by how much.
 import hashlib
 import json
 import math
+import re
 import threading
 from pathlib import Path
 
@@ -340,7 +341,7 @@ class AtlasView:
         if total * max(1, len(self.branches)) > MAX_BOX_POINTS:
             raise InputError("num", f"{total} cells", f"at most {MAX_BOX_POINTS} cells")
         digest = hashlib.sha256(json.dumps(doc["sweep"], sort_keys=True).encode()).hexdigest()[:10]
-        doc["name"] = f"{self.scene.name}_box_{digest}"
+        doc["name"] = f"{re.sub(r'[^A-Za-z0-9_.-]', '_', self.scene.name)}_box_{digest}"     # a file name
         doc["title"] = f"{self.scene.title} (box {_box_text(box)})"
         return Scene(doc)
 
