@@ -28,6 +28,12 @@ success if the chunk file is there whole (rank 0 died after writing it), else ab
 on other nodes are covered by the launcher (``srun --kill-on-bad-exit=1`` in the SLURM
 profile) and by the watchdogs of their own node.
 
+A Ctrl-C must end a chunk at once too: a rank takes SIGINT's default action (the command line
+sets it before MPI starts, ``lifetime.Interrupts``), since a ``KeyboardInterrupt`` waits while
+a rank is inside MPI, is dropped inside numba's compiler, and where raised leaves through
+``MPI_Finalize`` while the other ranks wait for it. A rank whose workflow is gone
+(``STICKSLIP_OWNER``) ends too (``lifetime.watch_owner``).
+
 Ranks that run out of work wait in a non-blocking barrier polled with growing sleeps, not in a
 spinning collective; then rank 0 gathers the records and writes the chunk file (so rank 0 holds
 the whole chunk: up to 3 x points x max_poincare x (n + 1) x 8 bytes with Poincare points,
@@ -43,7 +49,6 @@ import json
 import os
 import socket
 import sys
-import threading
 import time
 import traceback
 from pathlib import Path
@@ -55,13 +60,10 @@ from .catalogue import STATUS, STATUS_CODE, Catalogue
 from .cost import check_chunk_resources
 from .errors import InputError
 from .formatting import format_duration
+from .lifetime import WORLD_SIZE_VARS, Watchdog, process_start, under_launcher
 from .point import compute_point
 from .regimes import CODE as REGIME_CODE
 
-# Environment variables through which launchers state the world size they started.
-WORLD_SIZE_VARS = ("PMI_SIZE", "OMPI_COMM_WORLD_SIZE")
-LAUNCHER_VARS = WORLD_SIZE_VARS + ("PMI_RANK", "PMIX_RANK", "OMPI_COMM_WORLD_RANK", "MPI_LOCALNRANKS",
-                                   "SLURM_STEP_NUM_TASKS")
 SCHEDULES = ("counter", "cyclic")
 PROGRESS = ("auto", "bar", "log", "none")
 
@@ -150,69 +152,19 @@ class MPIComm:
         return self.MPI.Get_library_version().splitlines()[0].strip()
 
 
-def process_start(pid):
-    """Start time of process ``pid`` (clock ticks since boot, from /proc/PID/stat), or None if
-    it is gone or a zombie. Where /proc is missing: True while the process exists."""
-    try:
-        stat = Path(f"/proc/{pid}/stat").read_text()
-    except OSError:
-        if Path("/proc/self/stat").exists():
-            return None
-        try:
-            os.kill(pid, 0)
-        except ProcessLookupError:
-            return None
-        except PermissionError:
-            pass
-        return True
-    fields = stat.rsplit(")", 1)[1].split()     # fields 3.. of proc(5): state first, starttime 22nd
-    return None if fields[0] in ("Z", "X", "x") else fields[19]
-
-
-class PeerWatchdog:
-    """A daemon thread that checks every ``interval`` seconds that the given ranks of this node
-    (``node_peers``) still run, and on the first that is gone calls ``on_lost(rank, pid)``
-    (default: one line on stderr and ``MPI_Abort`` of COMM_WORLD, which the launcher turns into
-    the end of every rank). A thread, so that it acts while the main thread waits inside MPI (a
-    blocking call releases the GIL); it cannot act while a point's kernel holds the GIL, at most
-    one integration segment."""
+class PeerWatchdog(Watchdog):
+    """``lifetime.Watchdog`` on the other ranks of this node (``node_peers``): on the first that
+    is gone, by default one line on stderr and ``MPI_Abort`` of COMM_WORLD, which the launcher
+    turns into the end of every rank."""
 
     def __init__(self, mcomm, peers, interval=1.0, on_lost=None, stream=None):
-        self.mcomm, self.peers, self.interval = mcomm, list(peers), interval
-        self.on_lost = on_lost or self._abort
+        self.mcomm = mcomm
         self.stream = stream or sys.stderr
-        self.stop_event = threading.Event()
-        self.lost = None
-        self.thread = threading.Thread(target=self._run, name="stickslip-peer-watchdog", daemon=True)
-
-    def start(self):
-        if self.peers:
-            self.thread.start()
-        return self
-
-    def check(self):
-        """(rank, pid) of the first peer that is gone, or None."""
-        for rank, pid, start in self.peers:
-            if process_start(pid) != start:
-                return rank, pid
-        return None
-
-    def _run(self):
-        while not self.stop_event.wait(self.interval):
-            lost = self.check()
-            if lost and not self.stop_event.is_set():
-                self.lost = lost
-                self.on_lost(*lost)
-                return
+        super().__init__(peers, on_lost or self._abort, interval, name="stickslip-peer-watchdog")
 
     def _abort(self, rank, pid):
         report_lost(rank, pid, self.stream)
         self.mcomm.abort(EXIT_RANK_LOST)
-
-    def stop(self):
-        self.stop_event.set()
-        if self.thread.is_alive():
-            self.thread.join()
 
 
 EXIT_RANK_LOST = 5
@@ -227,7 +179,7 @@ def report_lost(rank, pid, stream=None):
 
 def launched():
     """Whether an MPI launcher (or ``python -m mpi4py``) started this process."""
-    return "mpi4py.MPI" in sys.modules or any(v in os.environ for v in LAUNCHER_VARS)
+    return "mpi4py.MPI" in sys.modules or under_launcher()
 
 
 def world():

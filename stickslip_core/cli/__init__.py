@@ -11,12 +11,14 @@ import re
 import sys
 
 from ..errors import InputError
+from ..lifetime import EXIT_OWNER_GONE, Interrupts, watch_owner
 
 POINT_FAILED = 3     # stickslip point: computed, but its status is not ok or its regime is failed
 EXIT_CODES = ("exit codes: 0 done; 1 a machine error (a full disk, a read-only directory); 2 bad input, "
               f"refused before any work; {POINT_FAILED} (stickslip point) the point was computed but did not end "
               "well: its status is not ok (escaped, max_steps, step_underflow, nonfinite, max_wall, error) "
-              "or its regime is failed, and the output says which; 130 interrupted.")
+              "or its regime is failed, and the output says which; 130 interrupted (Ctrl-C); "
+              f"{EXIT_OWNER_GONE} the process named by STICKSLIP_OWNER (the workflow) ended first.")
 
 SUBCOMMANDS = ("point", "sweep", "merge", "render", "info", "compare", "continue", "basins", "bench")
 
@@ -66,6 +68,14 @@ def _quiet_hdf5_unraisable(unraisable, default=sys.unraisablehook):
 
 
 def main(argv=None):
+    # before anything slow (the parser imports every subcommand; a rank's MPI starts in its run):
+    # how a Ctrl-C and the end of the workflow that started this process end it (lifetime)
+    with Interrupts():
+        watch_owner()
+        return _main(argv)
+
+
+def _main(argv):
     parser = build_parser()
     args = parser.parse_args(argv)
     sys.unraisablehook = _quiet_hdf5_unraisable

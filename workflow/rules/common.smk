@@ -20,7 +20,12 @@ ENV = "../envs/stickslip.yaml"   # the conda: of every rule (used only with --sd
 # HDF5's file locks fail on many cluster file systems (Lustre, NFS, GPFS without flock: "unable
 # to lock file, errno = 38"); no job needs them, since every chunk and atlas is written under a
 # temporary name and renamed into place (stickslip_core.atlas), so they are off for every job.
-shell.prefix("set -euo pipefail; export HDF5_USE_FILE_LOCKING=FALSE; ")
+#
+# Every job's stickslip processes watch the process that started the job's shell (Snakemake, or
+# its job step on a cluster node) and end once it is gone: a workflow killed with SIGKILL, or whose
+# login session died, leaves no chunk computing on unseen, racing the rerun (stickslip_core.lifetime;
+# bash's $HOSTNAME and $PPID, since a pid names a process on its own host only).
+shell.prefix('set -euo pipefail; export HDF5_USE_FILE_LOCKING=FALSE; export STICKSLIP_OWNER="$HOSTNAME:$PPID"; ')
 
 
 wildcard_constraints:
