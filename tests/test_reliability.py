@@ -1,11 +1,13 @@
-"""Reliability under faults: a rank killed in the middle of a chunk, a killed workflow, damaged
-chunk files, a full disk, HDF5 file locks, numerical failures inside a sweep.
+"""Reliability under faults: a rank killed in the middle of a chunk, a Ctrl-C, a workflow that
+dies under its jobs, a killed workflow, damaged chunk files, a full disk, HDF5 file locks,
+numerical failures inside a sweep.
 
 The faults are injected by the functions of tests/harness/faults.py (which benchmarks/faults.py
 repeats many times to write docs/reliability.md); here a few trials each. Independent truth: the
 chunk or atlas that the same scene gives when nothing goes wrong, compared bitwise
 (``atlas.differences``).
 """
+import contextlib
 import errno
 import os
 import random
@@ -13,6 +15,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -21,9 +24,11 @@ import yaml
 from harness import faults
 from stickslip_core.atlas import (check_atlas, merge_chunks, open_atlas, quarantine_corrupt_chunks,
                                   remove_stale_tmp, verify_chunk)
+from stickslip_core import lifetime
 from stickslip_core.errors import InputError
+from stickslip_core.lifetime import process_start
 from stickslip_core.scene import Scene, load_scene
-from stickslip_core.sweep import PeerWatchdog, SerialComm, process_start, run_chunk
+from stickslip_core.sweep import PeerWatchdog, SerialComm, run_chunk
 
 pytestmark = pytest.mark.timeout(600)
 EXTENSIVE = pytest.mark.skipif(not os.environ.get("STICKSLIP_EXTENSIVE"), reason="set STICKSLIP_EXTENSIVE=1")
@@ -135,6 +140,170 @@ def test_killed_ranks_many_trials_then_the_rerun_gives_the_reference_chunk(tmp_p
             assert r["watchdog"] and r["end_s"] < faults.END_WITHIN_S, r
 
 
+# --------------------------------------------------------------------------- Ctrl-C, a dead workflow
+
+# A KeyboardInterrupt that Python drops: raised inside a ctypes callback (as numba's compiler runs
+# llvmlite's object-cache callback from LLVM) it is printed as "Exception ignored" and lost; the
+# loop drops one raised between callbacks too, so that the case does not depend on the moment.
+DROPS_INTERRUPTS = """
+import ctypes, time
+def drop_interrupts(seconds):
+    libc = ctypes.CDLL(None)
+    cmp = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p)(lambda a, b: time.sleep(0.05) or 0)
+    data = (ctypes.c_int * 2)()
+    t_end = time.monotonic() + seconds
+    while time.monotonic() < t_end:
+        try:
+            libc.qsort(data, 2, ctypes.sizeof(ctypes.c_int), cmp)
+        except KeyboardInterrupt:
+            pass
+"""
+
+
+def _ranks_script(tmp_path):
+    """Rank 0 waits inside MPI_Barrier, rank 1 drops its KeyboardInterrupts for 60 s; with the
+    argument "ours", SIGINT is first set as the command line sets it (lifetime.Interrupts)."""
+    script = tmp_path / "ranks.py"
+    script.write_text(DROPS_INTERRUPTS + """
+import os, sys
+if sys.argv[1] == "ours":
+    from stickslip_core.lifetime import Interrupts
+    Interrupts().__enter__()
+from mpi4py import MPI
+comm = MPI.COMM_WORLD
+open(os.path.join(sys.argv[2], f"up{comm.rank}"), "w").close()
+if comm.rank == 1:
+    drop_interrupts(60)
+comm.Barrier()
+""")
+    return script
+
+
+def test_one_ctrl_c_ends_ranks_that_python_alone_leaves_running(tmp_path):
+    """The hang of issue 20, reduced: one SIGINT to mpiexec's process group (a Ctrl-C; hydra
+    forwards it to the ranks once and waits) while rank 0 waits in MPI_Barrier and rank 1 loses
+    its KeyboardInterrupt. With Python's own handler the job is still there 5 s later; with the
+    command line's (SIGINT's default action under a launcher) it ends within seconds, no process
+    left."""
+    script = _ranks_script(tmp_path)
+    outcome = {}
+    for mode in ("python", "ours"):
+        d = tmp_path / mode
+        d.mkdir()
+        run = faults.Run([faults.MPIEXEC, "-n", "2", sys.executable, script, mode, d], cwd=d)
+        try:
+            assert faults.wait_gone(lambda: [r for r in (0, 1) if not (d / f"up{r}").exists()], 60) == [], run.text
+            time.sleep(0.5)
+            t0 = time.monotonic()
+            os.killpg(run.proc.pid, signal.SIGINT)
+            rc = run.wait(5 if mode == "python" else faults.END_WITHIN_S)
+            left = faults.wait_gone(lambda: faults.pids_with(d), 2 if rc is not None else 0)
+            outcome[mode] = (rc, round(time.monotonic() - t0, 2), left)
+        finally:
+            if run.proc.poll() is None:
+                run.kill_all()
+            for pid in faults.pids_with(d):         # the ranks run in sessions of their own
+                os.kill(pid, signal.SIGKILL)
+    assert outcome["python"][0] is None, outcome            # the failure this guards against is real here
+    rc, end_s, left = outcome["ours"]
+    assert rc is not None and end_s < faults.END_WITHIN_S and left == [], outcome
+
+
+def test_a_dropped_ctrl_c_still_ends_a_command_outside_mpi_by_its_deadline(tmp_path):
+    """Outside a launcher the first Ctrl-C raises KeyboardInterrupt (the command cleans up and
+    exits 130); should the interrupt be lost, SIGALRM's default action ends the process
+    ``grace`` seconds later. Python alone runs on."""
+    script = tmp_path / "serial.py"
+    script.write_text(DROPS_INTERRUPTS + """
+import sys
+if sys.argv[1] == "ours":
+    from stickslip_core.lifetime import Interrupts
+    Interrupts(grace=1.0).__enter__()
+print("up", flush=True)
+drop_interrupts(30)
+print("ran on", flush=True)
+""")
+    result = {}
+    for mode in ("python", "ours"):
+        run = faults.Run([sys.executable, script, mode])
+        try:
+            assert run.wait_for("^up", 60), run.text
+            time.sleep(0.3)
+            t0 = time.monotonic()
+            os.kill(run.proc.pid, signal.SIGINT)
+            rc = run.wait(4)
+            result[mode] = (rc, round(time.monotonic() - t0, 2))
+        finally:
+            if run.proc.poll() is None:
+                run.kill_all()
+    assert result["python"][0] is None, result
+    rc, end_s = result["ours"]
+    assert rc == -signal.SIGALRM and 1.0 <= end_s < 4, result
+
+
+def test_the_owner_is_read_on_its_own_host_only_and_a_gone_owner_is_noticed():
+    import socket
+    host = socket.gethostname()
+    assert lifetime.owner({"STICKSLIP_OWNER": f"{host}:123"}) == 123
+    for text in ("elsewhere:123", f"{host}:", f"{host}:12a", "123", ""):
+        assert lifetime.owner({"STICKSLIP_OWNER": text}) is None, text
+    assert lifetime.owner({}) is None
+    gone = subprocess.Popen([sys.executable, "-c", "pass"])
+    gone.wait()
+    lost = []
+    assert lifetime.watch_owner({"STICKSLIP_OWNER": f"{host}:{gone.pid}"}, on_lost=lambda *a: lost.append(a)) is None
+    assert lost == [("owner", gone.pid)]
+    alive = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    try:
+        dog = lifetime.watch_owner({"STICKSLIP_OWNER": f"{host}:{alive.pid}"}, interval=0.05,
+                                   on_lost=lambda *a: lost.append(a))
+        time.sleep(0.3)
+        assert len(lost) == 1
+        alive.kill()
+        alive.wait()
+        assert faults.wait_gone(lambda: [] if len(lost) == 2 else [1], 5) == [] and lost[1] == ("owner", alive.pid)
+        dog.stop()
+    finally:
+        if alive.poll() is None:
+            alive.kill()
+            alive.wait()
+
+
+def _signal_trials(tmp_path, ways, seed, **kw):
+    rng = random.Random(seed)
+    trials = [faults.signal_sweep_trial(tmp_path, rng, how, **kw) for how in ways]
+    bad = [t for t in trials if t["outcome"] not in ("ended", "finished before the signal")]
+    assert not bad, "\n" + faults.table(trials) + "\n" + "\n----\n".join(t.get("output", "") for t in bad)
+    return trials
+
+
+def test_ctrl_c_ends_a_sweep_at_random_moments_within_seconds(tmp_path):
+    """SIGINT to `mpiexec -n 2 stickslip sweep`'s process group at random moments of its start
+    and its points: the job ends within END_WITHIN_S, no process left, no chunk file unless it
+    is whole."""
+    _signal_trials(tmp_path, ["SIGINT"] * 3, 20)
+
+
+def test_a_sweep_whose_workflow_is_killed_ends_within_seconds(tmp_path):
+    """SIGKILL of the process its STICKSLIP_OWNER names (Snakemake's main process, or a login
+    session that died), at random moments: the orphaned job ends within END_WITHIN_S, no
+    process left, no chunk file unless it is whole."""
+    _signal_trials(tmp_path, ["owner"] * 2, 21)
+
+
+@pytest.mark.extensive
+@EXTENSIVE
+def test_ctrl_c_and_a_killed_workflow_end_a_sweep_every_time_under_load(tmp_path):
+    """Both ways many times with a busy process beside them, every other round from a cold numba
+    cache (the moment then falls into the kernels' compilation, where the hang was seen); at most
+    about 15 minutes of trials."""
+    r = faults.fault_signals(tmp_path, 8, random.Random(22), load=1, budget_s=900)
+    trials = r["trials"]
+    bad = [t for t in trials if t["outcome"] not in ("ended", "finished before the signal")]
+    assert not bad and sum(t["outcome"] == "ended" for t in trials) >= len(trials) // 2, \
+        "\n" + faults.table(trials) + "\n" + "\n----\n".join(t.get("output", "") for t in bad)
+
+
 # --------------------------------------------------------------------------- the workflow is killed
 
 def test_workflow_killed_by_sigkill_resumes_with_only_the_missing_chunks(tmp_path):
@@ -158,32 +327,82 @@ def test_workflow_killed_by_sigkill_resumes_with_only_the_missing_chunks(tmp_pat
     assert not faults.wait_gone(lambda: faults.pids_under(work), 60)
     done, bad, _ = faults._chunk_state(work, 4)
     assert bad == [] and len(done) >= 2 and not (work / faults.WORKFLOW_TARGET).exists()
+    _resume_gives_the_reference(tmp_path, work, config, done, 4)
+
+
+def _resume_gives_the_reference(tmp_path, work, config, done, n_chunks):
+    """The rerun (--unlock, --rerun-incomplete) computes exactly the chunks not ``done``, keeps
+    those, and gives the atlas that the scene gives when nothing goes wrong (computed here)."""
     faults.Run(faults.snakemake_cmd(work, config, "--unlock")).wait(300)
     again = faults.Run(faults.snakemake_cmd(work, config, faults.WORKFLOW_TARGET, "--rerun-incomplete"))
     assert again.wait(600) == 0, again.text[-3000:]
-    assert faults.finished_jobs(again.text, "sweep") == 4 - len(done), again.text[-3000:]
+    assert faults.finished_jobs(again.text, "sweep") == n_chunks - len(done), again.text[-3000:]
     for name, mtime in done.items():
         assert (work / "results" / "chunks" / name).stat().st_mtime_ns == mtime
-    # the reference: the same scene, nothing killed, computed in this process
     scene = load_scene(work / "results" / "fig28" / "scene.yaml")
     ref = []
-    for k in range(4):
+    for k in range(n_chunks):
         ref.append(tmp_path / f"ref{k}.nc")
-        run_chunk(scene, k, 4, ref[-1], comm=SerialComm(), progress="none")
+        run_chunk(scene, k, n_chunks, ref[-1], comm=SerialComm(), progress="none")
     merge_chunks(ref, tmp_path / "ref.nc", scene=scene)
     assert faults.same(work / faults.WORKFLOW_TARGET, tmp_path / "ref.nc")
+
+
+def test_a_workflow_killed_alone_leaves_no_job_running_and_resumes(tmp_path):
+    """SIGKILL of Snakemake's main process alone (its login session gone) while a one-rank sweep
+    job runs: the job, which the workflow names as its owner (STICKSLIP_OWNER, host:pid of
+    Snakemake), ends within END_WITHIN_S, orphaned; the rerun resumes and gives the reference."""
+    import socket
+    cfg = dict(faults.WORKFLOW_CONFIG, mpi={"launcher": "mpiexec", "ranks": 1})
+    cfg["scenes"] = {"fig28": dict(cfg["scenes"]["fig28"], grid={"gamma": 2})}
+    config = tmp_path / "config.yaml"
+    config.write_text(yaml.safe_dump(cfg))
+    work = tmp_path / "work"
+    run = faults.Run(faults.snakemake_cmd(work, config, faults.WORKFLOW_TARGET))
+    try:
+        t_end, owner = time.monotonic() + 300, None
+        while owner is None and run.proc.poll() is None and time.monotonic() < t_end:
+            for pid in faults.pids_under(work):
+                with contextlib.suppress(OSError):
+                    environ = Path(f"/proc/{pid}/environ").read_bytes().split(b"\0")
+                    if b"PMI_RANK=0" in environ:
+                        owner = next((e.split(b"=", 1)[1].decode() for e in environ
+                                      if e.startswith(b"STICKSLIP_OWNER=")), "")
+            time.sleep(0.05)
+        assert owner == f"{socket.gethostname()}:{run.proc.pid}", (owner, run.text[-3000:])
+        time.sleep(random.Random(23).uniform(0.5, 3.0))
+        t_kill = time.monotonic()
+        os.kill(run.proc.pid, signal.SIGKILL)
+        run.wait(60)
+        left = faults.wait_gone(lambda: faults.pids_under(work), faults.END_WITHIN_S)
+        end_s = time.monotonic() - t_kill
+    finally:
+        if run.proc.poll() is None:
+            run.kill_all()
+        for pid in faults.pids_under(work):
+            os.kill(pid, signal.SIGKILL)
+    assert left == [] and end_s < faults.END_WITHIN_S, (left, end_s)
+    done, bad, _ = faults._chunk_state(work, 2)
+    assert bad == [] and not (work / faults.WORKFLOW_TARGET).exists()
+    _resume_gives_the_reference(tmp_path, work, config, done, 2)
 
 
 @pytest.mark.extensive
 @EXTENSIVE
 def test_workflow_killed_at_random_moments_resumes(tmp_path):
+    """Each way of KILLS twice, the second round from a cold numba cache (a fresh clone), with a
+    busy process beside the runs: the killed run and its jobs are gone within END_WITHIN_S and
+    the rerun gives the reference atlas; at most about 25 minutes of trials."""
     rng = random.Random(11)
-    reference, _, t_full, config = faults.reference_workflow(tmp_path)
-    for i, how in enumerate(faults.KILLS):
-        r = faults.kill_workflow_trial(tmp_path, rng, how, reference, t_full, config, index=i)
-        assert r["outcome"] == "resumed", {k: v for k, v in r.items() if k != "output"}
-    r = faults.corrupt_workflow_trial(tmp_path, rng, reference, config)
-    assert r["outcome"] == "recomputed", r
+    r = faults.fault_workflow(tmp_path, 2 * len(faults.KILLS), rng, load=1, budget_s=1500)
+    trials = r["trials"]
+    keys = ("how", "cold", "kill_at_s", "killed", "run_end_s", "end_s", "orphans_left", "chunks_done_before",
+            "rerun_sweeps", "expected_sweeps", "outcome")
+    bad = [t for t in trials if t["outcome"] != "resumed"]
+    assert not bad, "\n" + faults.table(trials, keys) + "\n" + "\n----\n".join(t.get("output", "") for t in bad)
+    reference, _, _, config = faults.reference_workflow(tmp_path)
+    c = faults.corrupt_workflow_trial(tmp_path, rng, reference, config)
+    assert c["outcome"] == "recomputed", c
 
 
 # --------------------------------------------------------------------------- damaged chunk files

@@ -17,9 +17,17 @@ Faults (each a function here; tests/test_reliability.py runs a few trials of the
   look complete (must be 0), processes left (must be 0); a rerun must give the reference chunk.
 * ``workflow``: the Snakemake workflow of a small scene killed at a uniformly random moment of
   its run, by SIGINT, SIGTERM or SIGKILL to its process group or SIGKILL to the main process
-  alone (its running job then finishes orphaned). The rerun (``--unlock`` where a lock was left,
+  alone (its running jobs, orphaned, then end by themselves: they watch it, ``STICKSLIP_OWNER``),
+  every other round from a cold numba cache, with a busy process beside it. The killed run and
+  its jobs must be gone within ``END_WITHIN_S``; the rerun (``--unlock`` where a lock was left,
   then ``--rerun-incomplete``) must compute exactly the chunks that were not finished and end
   with an atlas identical to an uninterrupted run's.
+* ``signals``: ``mpiexec -n 2 stickslip sweep`` ended at a uniformly random moment of its start
+  or its points, by a Ctrl-C (SIGINT to mpiexec's process group, as a terminal sends it) or by
+  the death of the workflow that started it (SIGKILL of the process named in its
+  ``STICKSLIP_OWNER``), half of the trials with an empty numba cache (the moment then falls into
+  the kernels' compilation, as in a fresh clone), with busy processes beside it. Counted: jobs
+  that ended within ``END_WITHIN_S`` with no process left and no file that is not whole.
 * ``corrupt``: a chunk file truncated, bytes flipped, a block zeroed, a value changed through
   HDF5 (a valid file with a wrong number), its checksum removed, emptied, replaced by another
   chunk; the merge must refuse it by name or, where the bytes hit were unused, give the
@@ -65,7 +73,7 @@ MPIEXEC = BIN / "mpiexec"
 SNAKEFILE = ROOT / "Snakefile"
 OUT_JSON = ROOT / "benchmarks" / "out" / "faults.json"
 DOCS = ROOT / "docs" / "reliability.md"
-END_WITHIN_S = 10.0         # a job with a dead rank must end within this time
+END_WITHIN_S = 10.0         # a job with a dead rank, a Ctrl-C or a dead workflow must end within this time
 
 # Eight points of the tiny example map, long enough (about 1-5 s each on one core, with the
 # load) that a rank can be killed in the middle of the chunk.
@@ -418,6 +426,132 @@ def rank_under_slurm(work, trials, rng, ref):
     return {"trials": results}
 
 
+# --------------------------------------------------------------------------- added load
+
+@contextlib.contextmanager
+def busy(n=1, limit_s=3600):
+    """``n`` processes that spin a core each while the block runs (the "one other process busy"
+    of a shared laptop); each also stops by itself after ``limit_s`` seconds."""
+    code = f"import time\nt = time.monotonic() + {float(limit_s)}\nwhile time.monotonic() < t:\n    pass\n"
+    procs = [subprocess.Popen([sys.executable, "-c", code]) for _ in range(n)]
+    try:
+        yield procs
+    finally:
+        for p in procs:
+            p.kill()
+            p.wait()
+
+
+# --------------------------------------------------------------------------- fault: Ctrl-C, a dead workflow
+
+SIGNALS = ("SIGINT", "owner")
+
+
+def table(trials, keys=("how", "cold", "at_s", "end_s", "rc", "processes_left", "file", "outcome")):
+    """The trials as a text table (the report of a test that fails)."""
+    rows = [[str(t.get(k, "")) for k in keys] for t in trials]
+    width = [max([len(k)] + [len(r[i]) for r in rows]) for i, k in enumerate(keys)]
+    line = lambda cells: "  ".join(c.ljust(w) for c, w in zip(cells, width))  # noqa: E731
+    return "\n".join([line(keys)] + [line(r) for r in rows])
+
+
+def signal_sweep_trial(work, rng, how, window=(0.2, 8.0), cold=False):
+    """One trial: ``mpiexec -n 2 stickslip sweep`` of the slow scene (as the workflow's sweep rule
+    runs it), ended ``how`` at a uniform moment of ``window`` seconds after its start: "SIGINT" to
+    mpiexec's process group (a Ctrl-C at the terminal; hydra forwards it to the ranks once), or
+    "owner", SIGKILL of the process that its ``STICKSLIP_OWNER`` names (the workflow dying).
+    With ``cold``, a fresh numba cache: the moment falls into the kernels' compilation. The job
+    must end within ``END_WITHIN_S`` of the signal, leave no process and no chunk file that is
+    not whole (a temporary file of the killed writer is allowed: the next write removes it)."""
+    import socket
+    from stickslip_core.atlas import verify_chunk
+    from stickslip_core.errors import InputError
+    work = Path(work)
+    out = work / f"chunk-{rng.randrange(10 ** 9)}.nc"
+    environ = env()
+    if cold:
+        cache = work / f"numba-cache-{out.stem}"
+        shutil.rmtree(cache, ignore_errors=True)
+        environ["NUMBA_CACHE_DIR"] = str(cache)
+    owner = None
+    if how == "owner":
+        owner = subprocess.Popen(["sleep", "3600"])
+        environ["STICKSLIP_OWNER"] = f"{socket.gethostname()}:{owner.pid}"
+    cmd = [MPIEXEC, "-n", "2", STICKSLIP, "sweep", slow_scene_file(work), "--out", out, "--progress", "none",
+           "--expect-ranks", "2"]
+    delay = rng.uniform(*window)
+    run = Run(cmd, cwd=work, environ=environ)
+    result = {"how": how, "cold": cold, "at_s": round(delay, 2)}
+    try:
+        time.sleep(delay)
+        if run.proc.poll() is not None:
+            result.update(outcome="finished before the signal", rc=run.proc.returncode)
+            return result
+        t_sig = time.monotonic()
+        if how == "SIGINT":
+            os.killpg(run.proc.pid, signal.SIGINT)
+        else:
+            owner.kill()
+            owner.wait()
+        rc = run.wait(120)
+        left = wait_gone(lambda: pids_with(out.name), END_WITHIN_S if rc is not None else 0)
+        result["end_s"] = round(time.monotonic() - t_sig, 2)
+        result["rc"] = rc
+        result["processes_left"] = len(left)
+        if out.exists():
+            try:
+                verify_chunk(out)
+                result["file"] = "whole"
+            except InputError:
+                result["file"] = "BROKEN"
+        else:
+            result["file"] = "none"
+        result["tmp_left"] = len(list(work.glob(f".{out.name}.tmp-*")))
+        if rc is None:
+            result["outcome"] = "HANG: still running 120 s after the signal"
+        elif result["end_s"] > END_WITHIN_S or left or result["file"] == "BROKEN":
+            result["outcome"] = "FAILED"
+        else:
+            result["outcome"] = "ended"
+        if result["outcome"] != "ended":
+            result["output"] = run.text[-2000:]
+        return result
+    finally:
+        if run.proc.poll() is None:
+            run.kill_all()
+        for pid in pids_with(out.name):
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(pid, signal.SIGKILL)
+        if owner is not None and owner.poll() is None:
+            owner.kill()
+            owner.wait()
+        for p in [out, *work.glob(f".{out.name}.tmp-*")]:
+            with contextlib.suppress(FileNotFoundError):
+                p.unlink()
+        if cold:
+            shutil.rmtree(work / f"numba-cache-{out.stem}", ignore_errors=True)
+
+
+def fault_signals(work, trials, rng, load=1, budget_s=None):
+    """``trials`` trials of each way (SIGNALS), every other round with a cold numba cache, with
+    ``load`` busy processes beside them; no trial starts after ``budget_s`` seconds (the first
+    round always runs)."""
+    work = Path(work)
+    work.mkdir(parents=True, exist_ok=True)
+    out = {"trials": [], "load": load}
+    t_end = time.monotonic() + budget_s if budget_s else None
+    with busy(load):
+        for i in range(trials * len(SIGNALS)):
+            if t_end is not None and i >= len(SIGNALS) and time.monotonic() > t_end:
+                break
+            how, cold = SIGNALS[i % len(SIGNALS)], (i // len(SIGNALS)) % 2 == 1
+            r = signal_sweep_trial(work, rng, how, window=(2.0, 40.0) if cold else (0.2, 12.0), cold=cold)
+            log(f"signals {i + 1}/{trials * len(SIGNALS)}: {how}{' (cold cache)' if cold else ''} at {r['at_s']} s: "
+                f"{r['outcome']} in {r.get('end_s', float('nan')):.2f} s")
+            out["trials"].append(r)
+    return out
+
+
 # --------------------------------------------------------------------------- fault: the workflow is killed
 
 def snakemake_cmd(work, config_path, *args):
@@ -484,17 +618,25 @@ def _chunk_state(work, n_chunks_expected):
     return done, bad, incomplete
 
 
-def kill_workflow_trial(base, rng, how, reference, t_full, config, index=0):
+def kill_workflow_trial(base, rng, how, reference, t_full, config, index=0, cold=False):
     """One trial: a fresh run killed ``how`` at a uniform moment of [0.3, t_full] s; then the
-    rerun. Returns a dict with the counts and the outcome."""
+    rerun. The killed run and its jobs (orphaned ones included: SIGKILL-main) must be gone within
+    ``END_WITHIN_S`` of the kill. With ``cold``, the first run has an empty numba cache (a fresh
+    clone: the kill then falls into the kernels' compilation). Returns a dict with the counts,
+    the times and the outcome."""
     from stickslip_core.atlas import check_atlas
     work = Path(base) / f"trial-{index:03d}"
     if work.exists():
         shutil.rmtree(work)
+    environ = env()
+    if cold:
+        environ["NUMBA_CACHE_DIR"] = str(work) + ".numba-cache"
+        shutil.rmtree(environ["NUMBA_CACHE_DIR"], ignore_errors=True)
     delay = rng.uniform(0.3, t_full)
-    run = Run(snakemake_cmd(work, config, WORKFLOW_TARGET), log_path=work.with_suffix(".first.log"))
-    result = {"how": how, "kill_at_s": round(delay, 2)}
+    run = Run(snakemake_cmd(work, config, WORKFLOW_TARGET), environ=environ, log_path=work.with_suffix(".first.log"))
+    result = {"how": how, "cold": cold, "kill_at_s": round(delay, 2)}
     time.sleep(delay)
+    t_kill = time.monotonic()
     if run.proc.poll() is not None:
         result["killed"] = False            # the run finished first
     else:
@@ -506,11 +648,16 @@ def kill_workflow_trial(base, rng, how, reference, t_full, config, index=0):
             else:
                 os.kill(run.proc.pid, sig)
     rc = run.wait(120)
+    if cold:
+        shutil.rmtree(environ["NUMBA_CACHE_DIR"], ignore_errors=True)
     if rc is None:
         result["outcome"] = "HANG: the killed run did not end in 120 s"
+        result["output"] = run.text[-1500:]
         run.kill_all()
         return result
-    left = wait_gone(lambda: pids_under(work), 120)       # orphaned jobs finish (SIGKILL-main)
+    result["run_end_s"] = round(time.monotonic() - t_kill, 2)
+    left = wait_gone(lambda: pids_under(work), END_WITHIN_S)   # orphaned jobs end (SIGKILL-main)
+    result["end_s"] = round(time.monotonic() - t_kill, 2)
     result["orphans_left"] = len(left)
     for pid in left:
         with contextlib.suppress(ProcessLookupError):
@@ -541,7 +688,8 @@ def kill_workflow_trial(base, rng, how, reference, t_full, config, index=0):
     equal = rc2 == 0 and atlas.exists() and same(atlas, reference / WORKFLOW_TARGET)
     result["atlas_identical"] = equal
     ok = (equal and kept and not bad and result["rerun_sweeps"] == result["expected_sweeps"]
-          and result.get("atlas_before", "identical") == "identical" and not left)
+          and result.get("atlas_before", "identical") == "identical" and not left
+          and (not result["killed"] or result["end_s"] <= END_WITHIN_S))
     result["outcome"] = "resumed" if ok else "FAILED"
     if not ok:
         result["output"] = (run.text[-1500:] + "\n----\n" + again.text[-2500:])
@@ -550,16 +698,24 @@ def kill_workflow_trial(base, rng, how, reference, t_full, config, index=0):
     return result
 
 
-def fault_workflow(base, trials, rng):
+def fault_workflow(base, trials, rng, load=1, budget_s=None):
+    """``trials`` kills (KILLS in turn; in every other round the first run has a cold numba
+    cache) with ``load`` busy processes beside them; no trial starts after ``budget_s`` seconds
+    (the first round always runs)."""
     reference, atlas, t_full, config = reference_workflow(base)
-    out = {"reference_s": t_full, "trials": []}
-    for i in range(trials):
-        how = KILLS[i % len(KILLS)]
-        r = kill_workflow_trial(base, rng, how, reference, t_full, config, index=i)
-        log(f"workflow {i + 1}/{trials}: {how} at {r['kill_at_s']} s: {r['outcome']} "
-            f"(chunks done {r.get('chunks_done_before')}, rerun sweeps {r.get('rerun_sweeps')}/"
-            f"{r.get('expected_sweeps')})")
-        out["trials"].append(r)
+    out = {"reference_s": t_full, "trials": [], "load": load}
+    t_end = time.monotonic() + budget_s if budget_s else None
+    with busy(load):
+        for i in range(trials):
+            if t_end is not None and i >= len(KILLS) and time.monotonic() > t_end:
+                break
+            how, cold = KILLS[i % len(KILLS)], (i // len(KILLS)) % 2 == 1
+            r = kill_workflow_trial(base, rng, how, reference, t_full, config, index=i, cold=cold)
+            out["trials"].append(r)
+            log(f"workflow {i + 1}/{trials}: {how}{' (cold cache)' if cold else ''} at {r['kill_at_s']} s: "
+                f"{r['outcome']} (ended in {r.get('end_s')} s; "
+                f"chunks done {r.get('chunks_done_before')}, rerun sweeps {r.get('rerun_sweeps')}/"
+                f"{r.get('expected_sweeps')})")
     return out
 
 
@@ -1050,12 +1206,27 @@ def summarize(results):
             rows.append(("kill -9 of one MPI rank mid-chunk", "`srun --mpi=pmi2` (loopback SLURM)", len(ts),
                          _counts(t["outcome"] for t in ts), f"ended in {min(ends):.2f}..{max(ends):.2f} s; " if ends
                          else "", sum(t.get("complete_looking_files", 0) for t in ts)))
+    sg = results.get("signals")
+    if sg:
+        for how in SIGNALS:
+            for cold in (False, True):
+                ts = [t for t in sg["trials"] if t["how"] == how and t["cold"] == cold]
+                if ts:
+                    ends = [t["end_s"] for t in ts if "end_s" in t]
+                    way = ("Ctrl-C (SIGINT to mpiexec's process group)" if how == "SIGINT"
+                           else "its workflow killed (SIGKILL of STICKSLIP_OWNER)")
+                    rows.append(("`mpiexec -n 2 stickslip sweep` at a random moment", way + (
+                        ", cold numba cache" if cold else ""), len(ts), _counts(t["outcome"] for t in ts),
+                        f"ended in {min(ends):.2f}..{max(ends):.2f} s; " if ends else "",
+                        sum(1 for t in ts if t.get("file") == "BROKEN")))
     w = results.get("workflow")
     if w:
         for how in KILLS:
             ts = [t for t in w["trials"] if t["how"] == how]
             if ts:
+                ends = [t["end_s"] for t in ts if t.get("killed") and "end_s" in t]
                 rows.append(("Snakemake run killed at a random moment", how, len(ts), _counts(t["outcome"] for t in ts),
+                             (f"ended in {min(ends):.2f}..{max(ends):.2f} s; " if ends else "") +
                              f"chunks recomputed {sum(t.get('rerun_sweeps', 0) for t in ts)} = missing "
                              f"{sum(t.get('expected_sweeps', 0) for t in ts)}; ",
                              sum(0 if t.get("atlas_identical") else 1 for t in ts)))
@@ -1103,8 +1274,10 @@ Every fault below was injected on purpose, many times; the last column counts re
 silently wrong, which must be 0. The same functions, a few trials each, run in
 `tests/test_reliability.py` (and `tests/test_fuzz.py` for bad input).
 
-Outcomes: *ended*, the job ended with no chunk file and no process left; *finished before the
-kill*, the chunk was complete and equal to the reference when the kill came; *resumed*, the
+Outcomes: *ended*, the job ended with no chunk file and no process left (after a Ctrl-C or the
+workflow's death: within 10 s of it, no process left, a chunk file there only if whole);
+*finished before the kill* (or *signal*), the chunk was complete and equal to the reference
+when the kill came; *resumed*, the killed run and its jobs were gone within 10 s, and the
 rerun computed exactly the missing chunks and gave the reference atlas; *refused*, the merge
 refused the damaged chunk naming it; *harmless*, the damage hit bytes nothing reads (the merged
 atlas equals the reference bitwise); *recomputed*, the workflow moved the damaged chunks aside
@@ -1141,9 +1314,39 @@ Bad inputs tried: {n_inputs}. Faults injected: {n_faults}. Results lost: {n_lost
   node is covered by the launcher only: use `srun --kill-on-bad-exit=1` (the SLURM profile does).
   Records reach the file only after every rank has delivered them, so a job that dies leaves no
   chunk file.
+* **One Ctrl-C ends the run, within seconds.** Snakemake prints "Terminating processes on user
+  request, this might take some time." and waits for its running jobs, so each job must end by
+  itself. In a process that an MPI launcher started, SIGINT takes its default action: the kernel
+  ends the rank wherever it is (inside MPI, a numba kernel, an import) and hydra's `mpiexec`,
+  seeing a rank killed by a signal, ends the others ("BAD TERMINATION ... Interrupt (signal 2)"
+  in the job's log). Any other `stickslip` command gets its `KeyboardInterrupt` (one line
+  "interrupted", exit code 130), and should it still run 5 s later, SIGALRM's default action
+  ends it (`lifetime.Interrupts`). Python's own handling hung a run (issue 20; reproduced with an
+  empty numba cache and a busy process beside it, 1 trial in 12): the interrupt is raised only
+  when the main thread is back in the interpreter, never in a rank waiting inside MPI (MPICH
+  busy-polls); raised inside a ctypes callback it is dropped ("Exception ignored on calling ctypes
+  callback function: ExecutionEngine._raw_object_cache_notify", numba's compiler); and a rank
+  that does take it leaves through `MPI_Finalize`, an orderly exit, for which hydra goes on
+  waiting for the rank still computing, while `mpiexec` forwards only the first Ctrl-C.
+* **A job whose workflow dies ends too.** When Snakemake's main process is killed alone (SIGKILL,
+  the out-of-memory killer, a login session that is gone), its running jobs are orphaned. The
+  workflow exports `STICKSLIP_OWNER=HOST:PID` (bash's `$HOSTNAME:$PPID`: the process that started
+  the job's shell) to every job, and every `stickslip` process on that host checks once a second
+  that it still runs and otherwise exits 129 (under `mpiexec` hydra then ends the other ranks;
+  `lifetime.watch_owner`, the thread that also watches a sweep's ranks). So no chunk goes on
+  computing unseen, racing the rerun; what the job had computed is lost and computed again.
+  Under the SLURM executor the owner is Snakemake's job step on the compute node: a dead login
+  node does not end the cluster's jobs, which finish and write their chunks for the rerun.
 * **A killed workflow resumes.** Chunks are named by their content key, so a rerun with
   `--rerun-incomplete` computes exactly the chunks that were not finished (after a SIGKILL,
-  `snakemake --unlock` first: Snakemake leaves its lock behind).
+  `snakemake --unlock` first: Snakemake leaves its lock behind). To resume by hand:
+
+      snakemake --unlock                     # with the same --configfile/--profile as the run
+      snakemake --cores 2 --rerun-incomplete
+
+  A chunk file is there whole or not at all; a killed writer's `.KEY.nc.tmp-HOST-PID` is removed
+  by the next write of that chunk. The resumed atlas is bitwise the uninterrupted run's (the
+  workflow rows above).
 * **A full disk is one clear error.** Before any point is computed, `stickslip sweep` refuses a
   chunk whose records cannot fit this node's memory (the cgroup limit where lower) or whose
   uncompressible part cannot fit the free disk, and `merge` an atlas that may not fit (1.25 x its
@@ -1181,6 +1384,11 @@ Bad inputs tried: {n_inputs}. Faults injected: {n_faults}. Results lost: {n_lost
 
 ## Limits
 
+* The owner's and the ranks' watchdogs are threads: while a point's numba kernel holds the GIL
+  they wait for its segment to end (a piece of a second to a few seconds), and the owner check
+  runs only on the owner's host (a rank on another node of an `mpiexec` job is ended by hydra
+  when the ranks on the owner's host end). A process killed by SIGINT reports no "interrupted"
+  line; `mpiexec` exits with its own code.
 * The watchdog sees the ranks of its own node only; a rank alone on a node that dies under an
   `srun` without `--kill-on-bad-exit` leaves the others waiting until the time limit.
 * After the chunk file is written, the ranks meet once more and finalize MPI: rank 0 killed in
@@ -1232,7 +1440,8 @@ def write_docs(results, seconds):
 
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--only", help="comma-separated subset of rank, workflow, corrupt, disk, locking, numerical, input")
+    p.add_argument("--only", help="comma-separated subset of rank, signals, workflow, corrupt, disk, locking, "
+                                  "numerical, input")
     p.add_argument("--trials", type=int, help="trials of the rank and workflow faults (default 20 each)")
     p.add_argument("--examples", type=int, default=500, help="hypothesis examples per bad-input property")
     p.add_argument("--seed", type=int, default=20260101)
@@ -1242,8 +1451,8 @@ def main(argv=None):
                    help="keep the results of the faults not run now from benchmarks/out/faults.json")
     args = p.parse_args(argv)
     rng = random.Random(args.seed)
-    only = set(args.only.split(",")) if args.only else {"rank", "workflow", "corrupt", "disk", "locking", "numerical",
-                                                        "input"}
+    only = set(args.only.split(",")) if args.only else {"rank", "signals", "workflow", "corrupt", "disk", "locking",
+                                                        "numerical", "input"}
     trials = args.trials or 20
     work = Path(args.work) if args.work else Path(tempfile.mkdtemp(prefix="stickslip-faults-"))
     work.mkdir(parents=True, exist_ok=True)
@@ -1256,6 +1465,7 @@ def main(argv=None):
     # the corrupt, disk and locking faults reuse the workflow's reference run
     steps = [("input", lambda: fault_input(args.examples)), ("numerical", lambda: fault_numerical(work / "numerical")),
              ("rank", lambda: fault_rank(work / "rank", trials, rng)),
+             ("signals", lambda: fault_signals(work / "signals", max(2, trials // 2), rng)),
              ("workflow", lambda: fault_workflow(work / "workflow", trials, rng)),
              ("corrupt", lambda: fault_corrupt(work / "workflow", max(8 * trials, 40), rng)),
              ("disk", lambda: fault_disk(work / "workflow", rng)), ("locking", lambda: fault_locking(work / "workflow"))]
