@@ -241,6 +241,22 @@ print("ran on", flush=True)
     assert rc == -signal.SIGALRM and 1.0 <= end_s < 4, result
 
 
+def test_interrupts_restore_the_handlers_outside_mpi_and_take_the_default_under_a_launcher():
+    """In-process (as a test calls the CLI) the previous handlers come back on leaving; under a
+    launcher SIGINT keeps its default action after leaving (MPI_Finalize at exit must not be
+    waited for either)."""
+    before = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGALRM)
+    try:
+        with lifetime.Interrupts(env={}):
+            assert signal.getsignal(signal.SIGINT) not in (before[0], signal.SIG_DFL)
+        assert (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGALRM)) == before
+        with lifetime.Interrupts(env={"PMI_RANK": "0"}):
+            assert signal.getsignal(signal.SIGINT) == signal.SIG_DFL
+        assert signal.getsignal(signal.SIGINT) == signal.SIG_DFL
+    finally:
+        signal.signal(signal.SIGINT, before[0])
+
+
 def test_the_owner_is_read_on_its_own_host_only_and_a_gone_owner_is_noticed():
     import socket
     host = socket.gethostname()
@@ -293,6 +309,7 @@ def test_a_sweep_whose_workflow_is_killed_ends_within_seconds(tmp_path):
 
 @pytest.mark.extensive
 @EXTENSIVE
+@pytest.mark.timeout(1500)
 def test_ctrl_c_and_a_killed_workflow_end_a_sweep_every_time_under_load(tmp_path):
     """Both ways many times with a busy process beside them, every other round from a cold numba
     cache (the moment then falls into the kernels' compilation, where the hang was seen); at most
@@ -306,17 +323,23 @@ def test_ctrl_c_and_a_killed_workflow_end_a_sweep_every_time_under_load(tmp_path
 
 # --------------------------------------------------------------------------- the workflow is killed
 
+def _one_rank_workflow(tmp_path, n_chunks):
+    """The fault config's Fig. 28 scene on ``n_chunks`` values of gamma, one rank a job, started:
+    (config path, work directory, the run)."""
+    cfg = dict(faults.WORKFLOW_CONFIG, mpi={"launcher": "mpiexec", "ranks": 1})
+    cfg["scenes"] = {"fig28": dict(cfg["scenes"]["fig28"], grid={"gamma": n_chunks})}
+    config = tmp_path / "config.yaml"
+    config.write_text(yaml.safe_dump(cfg))
+    work = tmp_path / "work"
+    return config, work, faults.Run(faults.snakemake_cmd(work, config, faults.WORKFLOW_TARGET))
+
+
 def test_workflow_killed_by_sigkill_resumes_with_only_the_missing_chunks(tmp_path):
     """SIGKILL to the whole process group as soon as the second chunk's job has finished (a
     power cut, or a scheduler killing the job); the rerun (--unlock, --rerun-incomplete) computes
     exactly the chunks that are not there and gives the atlas that the scene gives when nothing
     goes wrong."""
-    cfg = dict(faults.WORKFLOW_CONFIG, mpi={"launcher": "mpiexec", "ranks": 1})     # two jobs at a time
-    cfg["scenes"] = {"fig28": dict(cfg["scenes"]["fig28"], grid={"gamma": 4})}
-    config = tmp_path / "config.yaml"
-    config.write_text(yaml.safe_dump(cfg))
-    work = tmp_path / "work"
-    run = faults.Run(faults.snakemake_cmd(work, config, faults.WORKFLOW_TARGET))
+    config, work, run = _one_rank_workflow(tmp_path, 4)      # two jobs at a time
     try:
         assert run.wait_for(r"Finished jobid: \d+ \(Rule: sweep\)", 300, count=2), run.text[-3000:]
         os.killpg(run.proc.pid, signal.SIGKILL)
@@ -353,12 +376,7 @@ def test_a_workflow_killed_alone_leaves_no_job_running_and_resumes(tmp_path):
     job runs: the job, which the workflow names as its owner (STICKSLIP_OWNER, host:pid of
     Snakemake), ends within END_WITHIN_S, orphaned; the rerun resumes and gives the reference."""
     import socket
-    cfg = dict(faults.WORKFLOW_CONFIG, mpi={"launcher": "mpiexec", "ranks": 1})
-    cfg["scenes"] = {"fig28": dict(cfg["scenes"]["fig28"], grid={"gamma": 2})}
-    config = tmp_path / "config.yaml"
-    config.write_text(yaml.safe_dump(cfg))
-    work = tmp_path / "work"
-    run = faults.Run(faults.snakemake_cmd(work, config, faults.WORKFLOW_TARGET))
+    config, work, run = _one_rank_workflow(tmp_path, 2)
     try:
         t_end, owner = time.monotonic() + 300, None
         while owner is None and run.proc.poll() is None and time.monotonic() < t_end:
@@ -389,12 +407,13 @@ def test_a_workflow_killed_alone_leaves_no_job_running_and_resumes(tmp_path):
 
 @pytest.mark.extensive
 @EXTENSIVE
+@pytest.mark.timeout(2700)
 def test_workflow_killed_at_random_moments_resumes(tmp_path):
     """Each way of KILLS twice, the second round from a cold numba cache (a fresh clone), with a
     busy process beside the runs: the killed run and its jobs are gone within END_WITHIN_S and
-    the rerun gives the reference atlas; at most about 25 minutes of trials."""
+    the rerun gives the reference atlas; no trial starts after 20 minutes."""
     rng = random.Random(11)
-    r = faults.fault_workflow(tmp_path, 2 * len(faults.KILLS), rng, load=1, budget_s=1500)
+    r = faults.fault_workflow(tmp_path, 2 * len(faults.KILLS), rng, load=1, budget_s=1200)
     trials = r["trials"]
     keys = ("how", "cold", "kill_at_s", "killed", "run_end_s", "end_s", "orphans_left", "chunks_done_before",
             "rerun_sweeps", "expected_sweeps", "outcome")
