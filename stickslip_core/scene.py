@@ -632,8 +632,15 @@ def content_key(scene, chunk):
 
 
 def load_scene(path):
-    """Read and validate a scene file; the name defaults to the file's stem."""
+    """Read and validate a scene file; the name defaults to the file's stem. A bare name that is
+    no file (no directory, no suffix), e.g. ``tiny_map``, names a scene shipped with the package
+    (``packaged_scenes()``), so that the README's examples run from any directory."""
     path = Path(path)
+    if not path.exists() and path.parent == Path(".") and not path.suffix:
+        if str(path) not in packaged_scenes():
+            raise InputError("scene", f"no file {str(path)!r} and no packaged scene of that name",
+                             "a YAML scene file, or a packaged scene: " + ", ".join(packaged_scenes()))
+        path = example_scene_path(str(path))
     try:
         text = path.read_text()
     except OSError as exc:
@@ -641,6 +648,12 @@ def load_scene(path):
     except UnicodeDecodeError:
         raise InputError("scene", f"{str(path)!r} is not a text file (not UTF-8)", "a YAML scene file") from None
     return Scene.from_text(text, name=path.stem.removesuffix(".scene"), source=path)
+
+
+def packaged_scenes():
+    """Names of the example scenes shipped with the package (``stickslip_core/scenes/NAME.yaml``)."""
+    return tuple(sorted(f.name[:-5] for f in resources.files("stickslip_core").joinpath("scenes").iterdir()
+                        if f.name.endswith(".yaml")))
 
 
 def example_scene_path(name="tiny_map"):

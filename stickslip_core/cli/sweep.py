@@ -10,7 +10,8 @@ def add_parser(sub):
                        description="Compute chunk K of N of a scene's grid on the MPI ranks of this launch "
                                    "(mpiexec -n R stickslip sweep ..., or one process without mpiexec) and write "
                                    "it as one chunk file; `stickslip merge` joins chunks into an atlas.")
-    p.add_argument("scene", metavar="SCENE", help="scene file (YAML; see stickslip_core/schemas/scene.schema.yaml)")
+    p.add_argument("scene", metavar="SCENE", help="scene file (YAML; see stickslip_core/schemas/scene.schema.yaml), or the name of a "
+                        "scene shipped with the package: tiny_map (a 5 x 5 map, about a second)")
     p.add_argument("--chunk", default="0/1", metavar="K/N",
                    help="which slice of the grid: chunk K of N, K in 0..N-1 (default 0/1, the whole grid)")
     p.add_argument("--out", metavar="FILE", help="chunk file to write (netCDF4/HDF5)")
