@@ -9,6 +9,9 @@ and tested, without Snakemake. Every error is an ``InputError`` naming the confi
 """
 import copy
 import math
+import os
+import shutil
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -46,6 +49,26 @@ class PointEntry:
     """A point figure: the `stickslip point` arguments and the files it writes."""
     args: str
     outputs: tuple
+
+
+# ------------------------------------------------------------------------------- the commands
+
+def command_dir(name="stickslip", python=sys.executable, path=None):
+    """The directory of the ``name`` command the jobs run: beside the Python that runs Snakemake
+    (its environment's ``bin``, so ``.venv/bin/snakemake`` needs no activated environment), else
+    the first on ``path`` (default ``$PATH``). The rules' shell puts it first on PATH, so that
+    ``mpiexec`` comes from the same environment. Not found: an ``InputError`` naming both places."""
+    here = Path(python).parent                     # not resolved: a venv's python links elsewhere
+    if (here / name).is_file() and os.access(here / name, os.X_OK):
+        return str(here)
+    path = os.environ.get("PATH", "") if path is None else path
+    found = shutil.which(name, path=path)
+    if found:
+        return str(Path(found).parent)
+    raise InputError(f"the `{name}` command",
+                     f"not found beside the Python running Snakemake ({here}) nor on PATH ({path or 'empty'})",
+                     f"run Snakemake from the environment the package is installed in (.venv/bin/snakemake), "
+                     f"or activate it (source .venv/bin/activate)")
 
 
 # --------------------------------------------------------------------------------- the config

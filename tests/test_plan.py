@@ -211,3 +211,26 @@ def test_an_unreadable_chunk_file_is_reported_and_left_where_it_is(tmp_path, mon
     assert p.corrupt_chunks(log=said.append) == {bad}
     assert len(said) == 1 and bad in said[0] and Path(p.chunk_path(bad)).read_bytes() == b"not a chunk"
     assert not list(Path(p.chunk_path(bad)).parent.glob("*.corrupt"))
+
+
+def _script(path):
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text("#!/bin/sh\n")
+    path.chmod(0o755)
+    return path
+
+
+def test_the_jobs_command_is_the_one_beside_snakemakes_python_before_path(tmp_path):
+    venv, other = tmp_path / "venv" / "bin", tmp_path / "other"
+    _script(venv / "stickslip")
+    _script(other / "stickslip")
+    assert plan.command_dir(python=venv / "python", path=str(other)) == str(venv)
+    (venv / "stickslip").unlink()                   # a Python without the package: PATH's
+    assert plan.command_dir(python=venv / "python", path=str(other)) == str(other)
+
+
+def test_a_missing_command_names_every_place_it_was_looked_for(tmp_path):
+    with pytest.raises(InputError) as info:
+        plan.command_dir(python=tmp_path / "bin" / "python", path="/nowhere:/neither")
+    text = str(info.value)
+    assert "stickslip" in info.value.field and str(tmp_path / "bin") in text and "/nowhere:/neither" in text

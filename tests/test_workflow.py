@@ -343,3 +343,19 @@ def test_lint_is_clean():
                         "--lint"], capture_output=True, text=True, env=_env(), timeout=300)
     out = r.stdout + r.stderr
     assert r.returncode == 0 and "good condition" in out, out[-4000:]
+
+
+def test_the_workflow_runs_its_environments_stickslip_with_no_environment_on_path(tmp_path):
+    """`.venv/bin/snakemake` in a shell that never activated .venv: --lint and a sweep job (which
+    runs `mpiexec ... stickslip sweep`) find the commands beside the Python running Snakemake."""
+    from stickslip_core import plan
+    env = dict(os.environ, PATH=os.pathsep.join(p for p in os.environ.get("PATH", "").split(os.pathsep)
+                                                if Path(p).resolve() != Path(sys.executable).parent.resolve()))
+    assert plan.command_dir(path=env["PATH"]) == str(Path(sys.executable).parent)
+    lint = subprocess.run([sys.executable, "-m", "snakemake", "-s", str(SNAKEFILE), "--directory", str(ROOT),
+                           "--lint"], capture_output=True, text=True, env=env, timeout=300)
+    assert lint.returncode == 0 and "good condition" in lint.stdout + lint.stderr, lint.stderr[-3000:]
+    chunk = plan.build(TINY, ROOT).scene_chunk_paths("fig28")[0]
+    r = subprocess.run(snakemake_cmd(tmp_path, chunk), capture_output=True, text=True, env=env, timeout=400)
+    assert r.returncode == 0, (r.stdout + r.stderr)[-4000:]
+    assert (tmp_path / chunk).stat().st_size > 0

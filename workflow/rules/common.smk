@@ -2,7 +2,7 @@
 # every scene resolved, its chunks and their content keys, the targets), which the rules call.
 # No rules here (snakemake --lint wants functions and rules apart); the rules are thin calls of
 # the `stickslip` CLI.
-import shutil
+import shlex
 from pathlib import Path
 
 from snakemake.exceptions import WorkflowError
@@ -20,7 +20,15 @@ ENV = "../envs/stickslip.yaml"   # the conda: of every rule (used only with --sd
 # HDF5's file locks fail on many cluster file systems (Lustre, NFS, GPFS without flock: "unable
 # to lock file, errno = 38"); no job needs them, since every chunk and atlas is written under a
 # temporary name and renamed into place (stickslip_core.atlas), so they are off for every job.
-shell.prefix("set -euo pipefail; export HDF5_USE_FILE_LOCKING=FALSE; ")
+# The jobs run the `stickslip` (and `mpiexec`) of the environment whose Python runs Snakemake,
+# found before PATH (plan.command_dir); with --sdm conda the rule's environment provides them.
+PREFIX = "set -euo pipefail; export HDF5_USE_FILE_LOCKING=FALSE; "
+if not workflow.deployment_settings.deployment_method:
+    try:
+        PREFIX += f"export PATH={shlex.quote(plan.command_dir('stickslip'))}:\"$PATH\"; "
+    except InputError as exc:
+        raise WorkflowError(str(exc)) from None
+shell.prefix(PREFIX)
 
 
 wildcard_constraints:
@@ -32,10 +40,6 @@ wildcard_constraints:
 
 
 validate(config, "../schemas/config.schema.yaml", set_default=False)
-
-if shutil.which("stickslip") is None and not workflow.deployment_settings.deployment_method:
-    raise WorkflowError("the `stickslip` command is not on PATH: activate the environment that has it "
-                        "(e.g. `source .venv/bin/activate`), or run `make workflow-run`")
 
 try:
     PLAN = plan.build(config, ROOT, validate_points=lambda doc: validate(doc, "../schemas/points.schema.yaml",
