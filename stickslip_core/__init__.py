@@ -32,6 +32,13 @@ if any(k in os.environ for k in ("PMI_RANK", "PMI_SIZE", "OMPI_COMM_WORLD_SIZE",
     os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
 
+def kernel_cache():
+    """(the directory numba caches the compiled kernels in, whether it holds none yet): a cold
+    cache means the first command compiles them, for tens of seconds."""
+    path = Path(os.environ["NUMBA_CACHE_DIR"])
+    return str(path), not (path.is_dir() and any(path.rglob("*.nbi")))
+
+
 def open_atlas(path, decode=True):
     """Open an atlas as an ``xarray.Dataset``, with the regimes decoded unless ``decode`` is
     False (see ``atlas.open_atlas``)."""

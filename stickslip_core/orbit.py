@@ -9,6 +9,7 @@ exponents, stopping once lambda1's standard error reaches a target or once the o
 found periodic, and a wall-clock limit per point.
 """
 import functools
+import logging
 import math
 import time as _time
 from dataclasses import dataclass, field, replace
@@ -22,6 +23,9 @@ from .batches import batch_stderr
 from .sections import Section
 from .settings import Settings
 from .systems import get_system
+
+log = logging.getLogger(__name__)
+PROGRESS_EVERY_S = 10.0     # a point running longer says how far it is, at INFO, this often
 
 
 @dataclass
@@ -228,6 +232,7 @@ def run_orbit(system, params=None, x0=None, settings=None, stop=None, periodic=N
             return L.NONFINITE, t0
 
     t_start = _time.perf_counter()
+    t_logged = [t_start]
     seg_time, seg_logs, samples = [], [], []
     stick = np.zeros(sysm.n_contacts)
     trace = 0.0
@@ -275,6 +280,11 @@ def run_orbit(system, params=None, x0=None, settings=None, stop=None, periodic=N
         stick += acc[L.ACC_STICK0:L.ACC_STICK0 + sysm.n_contacts]
         trace += acc[L.ACC_TRACE]
         k += 1
+        if _time.perf_counter() - t_logged[0] > PROGRESS_EVERY_S:
+            t_logged[0] = _time.perf_counter()
+            log.info("%s point: t = %.6g of at most %.6g (%d steps, %.0f s)", sysm.name, t,
+                     settings.transient + (max(settings.max_time, settings.time) if stop is not None else settings.time),
+                     stats[L.N_STEPS], t_logged[0] - t_start)
         if code == L.OK and settings.max_wall > 0 and _time.perf_counter() - t_start > settings.max_wall:
             code = L.MAX_WALL
         if code != L.OK:

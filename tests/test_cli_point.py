@@ -116,3 +116,72 @@ def test_every_subcommand_has_help():
         r = _run(name, "--help", timeout=120)
         assert r.returncode == 0 and "usage:" in r.stdout
     assert "point" in choices and set(choices) <= set(SUBCOMMANDS)
+
+
+LOG_LINE = r"^\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d (DEBUG|INFO|WARNING|ERROR) stickslip_core[.\w]*: .+$"
+
+
+def test_verbosity_options_go_before_or_after_the_subcommand():
+    from stickslip_core.cli import build_parser
+    parser = build_parser()
+    for argv, verbose, quiet in ((["point"], 0, False), (["-q", "point"], 0, True), (["point", "-q"], 0, True),
+                                 (["-v", "point"], 1, False), (["point", "-vv"], 2, False),
+                                 (["merge", "c.nc", "--out", "a.nc", "--quiet"], 0, True)):
+        args = parser.parse_args(argv)
+        assert (args.verbose, args.quiet) == (verbose, quiet), argv
+    with pytest.raises(SystemExit):
+        parser.parse_args(["point", "-v", "-q"])
+
+
+def test_log_lines_share_one_format_and_quiet_keeps_only_errors():
+    import io
+    import logging
+    import re
+    import warnings
+    from stickslip_core.cli import configure_logging
+    for quiet, shown in ((False, {"INFO", "WARNING", "ERROR"}), (True, {"ERROR"})):
+        out = io.StringIO()
+        configure_logging(quiet=quiet, stream=out)
+        log = logging.getLogger("stickslip_core.test")
+        log.debug("d")
+        log.info("i")
+        log.error("e")
+        with warnings.catch_warnings():
+            warnings.simplefilter("always")
+            warnings.warn("w")
+        lines = out.getvalue().splitlines()
+        assert all(re.match(LOG_LINE.replace("stickslip_core", "(stickslip_core|py)"), ln) for ln in lines), lines
+        assert {ln.split()[1] for ln in lines} == shown
+    configure_logging()
+
+
+def test_a_cold_cache_and_a_long_point_say_so_on_stderr_and_stdout_stays_one_json(monkeypatch, capsys):
+    """The first `stickslip point` compiles for tens of seconds: it says so (INFO), a long point
+    logs its progress (INFO); the JSON on stdout is untouched, and -q silences both."""
+    import re
+    import stickslip_core
+    from stickslip_core import orbit
+    from stickslip_core.cli import configure_logging, main
+    monkeypatch.setattr(stickslip_core, "kernel_cache", lambda: ("/the/cache", True))
+    monkeypatch.setattr(orbit, "PROGRESS_EVERY_S", -1.0)          # every segment counts as long
+    argv = ["point", "--system", "harmonic", "--transient", "0", "--time", "4", "--json"]
+    assert main(argv) == 0
+    out, err = capsys.readouterr()
+    assert json.loads(out)["system"] == "harmonic"
+    lines = err.splitlines()
+    assert all(re.match(LOG_LINE, ln) for ln in lines), lines
+    assert any("compiling kernels (first run only, cached in /the/cache)" in ln for ln in lines)
+    assert sum("harmonic point: t = " in ln for ln in lines) >= 10
+    assert main(argv + ["-q"]) == 0
+    out, err = capsys.readouterr()
+    assert err == "" and json.loads(out)["system"] == "harmonic"
+    configure_logging()                                            # the default level again
+
+
+def test_a_warm_cache_reads_as_warm(tmp_path, monkeypatch):
+    import stickslip_core
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "c"))
+    assert stickslip_core.kernel_cache() == (str(tmp_path / "c"), True)
+    (tmp_path / "c" / "m").mkdir(parents=True)
+    (tmp_path / "c" / "m" / "k.nbi").write_bytes(b"")
+    assert stickslip_core.kernel_cache()[1] is False

@@ -2,13 +2,17 @@
 
 Each subcommand lives in its own module here with ``add_parser(subparsers)`` and
 ``run(args) -> int``; bad input raises ``InputError``, printed as one line naming the field.
-Exit codes: ``EXIT_CODES`` (the epilog of ``stickslip --help``).
+Exit codes: ``EXIT_CODES`` (the epilog of ``stickslip --help``). Messages that are not results
+(progress, compiling, warnings, errors) go through ``logging`` to stderr in ``LOG_FORMAT``, at the
+level ``-v``/``-q`` set; results (JSON, tables) go to stdout alone.
 """
 import argparse
 import importlib
+import logging
 import os
 import re
 import sys
+import warnings
 
 from ..errors import InputError
 
@@ -18,6 +22,10 @@ EXIT_CODES = ("exit codes: 0 done; 1 a machine error (a full disk, a read-only d
               "well: its status is not ok (escaped, max_steps, step_underflow, nonfinite, max_wall, error) "
               "or its regime is failed, and the output says which; 130 interrupted.")
 
+LOG_FORMAT = "%(asctime)s %(levelname)s %(name)s: %(message)s"
+LOG_DATE = "%Y-%m-%dT%H:%M:%S"
+VERBOSITY = ("-v/--verbose and -q/--quiet go before or after the subcommand: default INFO (progress, "
+             "compiling, warnings), -v DEBUG, -q errors only; all of it on stderr, results on stdout.")
 SUBCOMMANDS = ("point", "sweep", "merge", "render", "info", "compare", "continue", "basins", "bench")
 
 
@@ -39,8 +47,10 @@ def build_parser():
     from .. import __version__
     parser = Parser(prog="stickslip", description="Bifurcation atlases of a two-degree-of-freedom "
                                      "stick-slip friction oscillator: points, sweeps, atlases, figures, benchmarks.",
-                    epilog=EXIT_CODES)
+                    epilog=VERBOSITY + " " + EXIT_CODES)
     parser.add_argument("--version", action="version", version=f"stickslip {__version__}")
+    add_verbosity(parser, argparse.SUPPRESS)
+    parser.set_defaults(verbose=0, quiet=False)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
     sub.required = True
     for name in SUBCOMMANDS:
@@ -52,7 +62,38 @@ def build_parser():
             continue
         p = mod.add_parser(sub)
         p.set_defaults(_run=mod.run)
+        add_verbosity(p, argparse.SUPPRESS)
     return parser
+
+
+def add_verbosity(parser, default):
+    """-v/-q on the main parser and on each subcommand's (``default`` SUPPRESS: an option given
+    before the subcommand is not reset by the subcommand's parser)."""
+    g = parser.add_mutually_exclusive_group()
+    g.add_argument("-v", "--verbose", action="count", default=default,
+                   help="more log lines on stderr (DEBUG); before or after the subcommand")
+    g.add_argument("-q", "--quiet", action="store_true", default=default,
+                   help="errors only on stderr; before or after the subcommand")
+
+
+def configure_logging(verbose=0, quiet=False, stream=None):
+    """One handler on stderr for the package's loggers (``stickslip_core.*``) and Python's warnings,
+    in ``LOG_FORMAT``: ERROR with ``quiet``, DEBUG with ``verbose``, else INFO."""
+    level = logging.ERROR if quiet else logging.DEBUG if verbose else logging.INFO
+    handler = logging.StreamHandler(stream or sys.stderr)
+    handler.setFormatter(logging.Formatter(LOG_FORMAT, LOG_DATE))
+    for name in ("stickslip_core", "py.warnings"):
+        logger = logging.getLogger(name)
+        logger.handlers[:] = [handler]
+        logger.setLevel(level)
+        logger.propagate = False
+    warnings.showwarning = _log_warning
+    return level
+
+
+def _log_warning(message, category, filename, lineno, file=None, line=None):
+    """Python's warnings as one log line (``logging.captureWarnings`` adds the source line)."""
+    logging.getLogger("py.warnings").warning("%s: %s (%s:%d)", category.__name__, message, filename, lineno)
 
 
 
@@ -68,6 +109,7 @@ def _quiet_hdf5_unraisable(unraisable, default=sys.unraisablehook):
 def main(argv=None):
     parser = build_parser()
     args = parser.parse_args(argv)
+    configure_logging(args.verbose, args.quiet)
     sys.unraisablehook = _quiet_hdf5_unraisable
     try:
         return int(args._run(args) or 0)

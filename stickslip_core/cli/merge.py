@@ -10,7 +10,6 @@ def add_parser(sub):
     p.add_argument("--out", required=True, metavar="ATLAS", help="atlas file to write")
     p.add_argument("--scene", metavar="SCENE",
                    help="scene whose grid the atlas covers (default: the scene stored in the first chunk)")
-    p.add_argument("--quiet", action="store_true", help="no per-chunk log lines")
     return p
 
 

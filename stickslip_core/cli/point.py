@@ -1,11 +1,13 @@
 """``stickslip point``: one parameter point, as JSON and plots."""
 import argparse
 import json
-import sys
+import logging
 import textwrap
 
 from ..errors import InputError
 from . import EXIT_CODES, POINT_FAILED
+
+log = logging.getLogger("stickslip_core.cli.point")
 
 
 class _Help(argparse.HelpFormatter):
@@ -107,19 +109,22 @@ def run(args):
         raise InputError("settings.max_poincare", f"{settings.max_poincare} section points take "
                          f"{format_bytes(need)}, this machine has {format_bytes(memory)}",
                          f"max_poincare <= {memory // (8 * (1 + system.dim))}")
+    from .. import kernel_cache
+    cache, cold = kernel_cache()
+    if cold:
+        log.info("compiling kernels (first run only, cached in %s)", cache)
     result = compute_point(system, params, x0, settings)
     if args.plot:
         from ..render import point_figures
         for path in point_figures(result, args.plot):
-            print(f"wrote {path}", file=sys.stderr)
+            log.info("wrote %s", path)
     if args.json:
         print(result.to_json(history=args.history))
     else:
         _print_summary(result)
     if result.status != "ok" or result.regime == "failed":
-        print(f"stickslip point: the point did not end well: status {result.status}, regime {result.regime}"
-              + (f" ({' '.join(result.message.split())})" if result.message else "")
-              + f"; exit code {POINT_FAILED}", file=sys.stderr)
+        log.warning("the point did not end well: status %s, regime %s%s; exit code %d", result.status,
+                    result.regime, f" ({' '.join(result.message.split())})" if result.message else "", POINT_FAILED)
         return POINT_FAILED
     return 0
 

@@ -1,5 +1,6 @@
 """``stickslip sweep``: one chunk of a scene, run under ``mpiexec -n R`` (or as one process)."""
 import json
+import logging
 import sys
 
 from ..errors import InputError
@@ -47,6 +48,8 @@ def run(args):
     from ..sweep import LaunchError, run_chunk
     scene = load_scene(args.scene)
     k, n = parse_chunk(args.chunk)
+    if not args.verbose:            # the chunk's own progress (--progress) speaks for its points
+        logging.getLogger("stickslip_core.orbit").setLevel(logging.WARNING)
     if args.key:
         print(scene.chunk_key(k, n))
         return 0
