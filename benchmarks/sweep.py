@@ -14,11 +14,17 @@ B. Overhead of MPI and I/O as a fraction of compute: rank-seconds of the sweep (
 C. Merge of 1e5 points' chunks (synthetic records with incompressible Poincare data, so no
    integration is needed) in 1, 10 and 40 chunks, each merge in a fresh process: peak RSS
    against the size of one chunk and of the whole atlas.
+D. Opening a synthetic 1000 x 1000 atlas (merged by the package's own writer; with --before
+   REF also by REF's writer, and the two checked equal by atlas.differences) with xarray,
+   eagerly indexed and lazily with dask (``chunks={}``: the file's HDF5 chunks as blocks), each
+   in a fresh process: the time and peak RSS of the open, of a reduction over lambda_max and
+   of one over the first Poincare crossing, and the dask blocks per variable.
 
 Prints a table and writes CSV files to benchmarks/out/. The machine's load average is printed
 with each timing: on a shared machine the 2-rank figure is only as good as the idle cores.
 """
 import argparse
+import contextlib
 import csv
 import json
 import os
@@ -35,6 +41,7 @@ BIN = Path(sys.executable).parent
 sys.path.insert(0, str(ROOT))
 
 from stickslip_core.atlas import Catalogue, differences, write_chunk  # noqa: E402
+from stickslip_core.atlas.attributes import VOLATILE_ATTRS  # noqa: E402
 from stickslip_core.scene import Scene  # noqa: E402
 
 FIG28 = dict(beta=21.0, v0=0.2, alpha0=0.0045, alpha1=0.01, alpha2=0.19, beta1=0.12, beta2=0.2, xi1=0.1, eps=100.0)
@@ -230,11 +237,106 @@ def part_c(args):
         w.writerows(rows)
 
 
+OPEN_SCRIPT = """
+import sys, time
+sys.path.insert(0, {root!r})
+import numpy, xarray as xr
+import h5netcdf, h5py  # noqa: F401  (imported before the baseline)
+try:
+    import dask  # noqa: F401
+except ImportError:
+    pass
+
+
+def status(key):
+    for line in open("/proc/self/status"):
+        if line.startswith(key):
+            return int(line.split()[1])
+
+
+out = [status("VmRSS:")]
+t = time.perf_counter()
+ds = xr.open_dataset(sys.argv[1], engine="h5netcdf", **({{"chunks": {{}}}} if sys.argv[2] == "dask" else {{}}))
+out += [time.perf_counter() - t, status("VmHWM:")]
+t = time.perf_counter()
+lam = float(ds.lambda_max.mean())
+out += [time.perf_counter() - t, status("VmHWM:")]
+t = time.perf_counter()
+y2 = float(ds.poincare.isel(crossing=0).sel(state="y2").mean())
+out += [time.perf_counter() - t, status("VmHWM:")]
+blocks = ds.lambda_max.data.npartitions if sys.argv[2] == "dask" else 0
+pblocks = ds.poincare.data.npartitions if sys.argv[2] == "dask" else 0
+print(*out, blocks, pblocks, lam, y2)
+"""
+
+
+def part_d(args):
+    n = (200, 200) if args.quick else (1000, 1000)
+    doc = {"name": "bench_open", "params": {"eps": 100.0}, "needs": ["regime", "lambda_max", "poincare"],
+           "sweep": [{"param": "xi2", "linspace": [0.2, 2.0, n[0]]},
+                     {"param": "gamma", "linspace": [0.1, 2.0, n[1]]}],
+           "settings": {"max_poincare": 16}}
+    scene = Scene(doc)
+    print(f"\nD. opening a {n[0]} x {n[1]} atlas (Poincare 16 x 4 per point, float64)")
+    t = time.perf_counter()
+    paths = synthetic_chunks(scene, 40, "open_")
+    print(f"   40 synthetic chunks written in {time.perf_counter() - t:.0f} s")
+    writers = {"this tree": ROOT}
+    with contextlib.ExitStack() as stack:
+        if args.before:
+            sys.path.insert(0, str(ROOT / "benchmarks"))
+            from bitwise import _worktree
+            writers = {args.before: stack.enter_context(_worktree(args.before, "stickslip-open-"))[1], **writers}
+        atlases = {}
+        for who, tree in writers.items():
+            atlas = OUT / f"bench_open_{len(atlases)}.nc"
+            proc = subprocess.run([sys.executable, "-c", MERGE_SCRIPT.format(root=str(tree)), str(atlas)] +
+                                  [str(p) for p in paths], capture_output=True, text=True, timeout=3600)
+            if proc.returncode:
+                raise SystemExit(proc.stderr)
+            atlases[who] = atlas
+    for p in paths:
+        p.unlink()
+    if len(atlases) == 2:
+        diff = differences(*atlases.values(), ignore_attrs=VOLATILE_ATTRS + ("git_commit",))
+        print(f"   {' and '.join(atlases)}: {'identical (atlas.differences)' if not diff else diff}")
+    rows = []
+    print(f"{'writer':>10} {'file MB':>8} {'open':>6} {'open s':>7} {'open MB':>8} {'mean(lambda) s':>14} "
+          f"{'peak MB':>8} {'mean(poincare[0]) s':>19} {'peak MB':>8} {'blocks':>7} {'poincare blocks':>15}")
+    for who, atlas in atlases.items():
+        for how in ("eager", "dask"):
+            proc = subprocess.run([sys.executable, "-c", OPEN_SCRIPT.format(root=str(ROOT)), str(atlas), how],
+                                  capture_output=True, text=True, timeout=3600)
+            if proc.returncode:
+                print(f"{who:>10} {how}: {proc.stderr.strip().splitlines()[-1]}")
+                continue
+            base, t_open, hwm_open, t_lam, hwm_lam, t_y2, hwm_y2, blocks, pblocks = proc.stdout.split()[:9]
+            mb = lambda kb: (int(kb) - int(base)) / 1e3      # noqa: E731  above the process's RSS before the open
+            row = dict(writer=who, file_mb=round(atlas.stat().st_size / 1e6, 1), open=how,
+                       open_s=round(float(t_open), 3), open_peak_mb=round(mb(hwm_open), 1),
+                       mean_lambda_s=round(float(t_lam), 3), mean_lambda_peak_mb=round(mb(hwm_lam), 1),
+                       mean_poincare_s=round(float(t_y2), 3), mean_poincare_peak_mb=round(mb(hwm_y2), 1),
+                       lambda_blocks=int(blocks), poincare_blocks=int(pblocks))
+            rows.append(row)
+            print(f"{who[:10]:>10} {row['file_mb']:>8.0f} {how:>6} {row['open_s']:>7.3f} {row['open_peak_mb']:>8.1f} "
+                  f"{row['mean_lambda_s']:>14.3f} {row['mean_lambda_peak_mb']:>8.1f} {row['mean_poincare_s']:>19.3f} "
+                  f"{row['mean_poincare_peak_mb']:>8.1f} {row['lambda_blocks']:>7} {row['poincare_blocks']:>15}")
+    for atlas in atlases.values():
+        atlas.unlink()
+    print("   MB: peak RSS (Linux VmHWM) above the process's RSS before the open, cumulative along a row")
+    with open(OUT / "atlas_open.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="smaller grid and merge")
     ap.add_argument("--skip-merge", action="store_true")
     ap.add_argument("--skip-scaling", action="store_true")
+    ap.add_argument("--skip-open", action="store_true")
+    ap.add_argument("--before", metavar="REF", help="part D: also merge with REF's writer (a git worktree)")
     args = ap.parse_args()
     OUT.mkdir(parents=True, exist_ok=True)
     print(f"machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f}")
@@ -242,7 +344,9 @@ def main():
         part_a_b(args)
     if not args.skip_merge:
         part_c(args)
-    print(f"\nCSV in {OUT}/sweep_scaling.csv, {OUT}/sweep_merge.csv")
+    if not args.skip_open:
+        part_d(args)
+    print(f"\nCSV in {OUT}/sweep_scaling.csv, {OUT}/sweep_merge.csv, {OUT}/atlas_open.csv")
 
 
 if __name__ == "__main__":

@@ -334,3 +334,76 @@ def test_a_file_with_a_nan_fill_value_does_not_differ_from_its_copy(tmp_path):
     assert differences(tmp_path / "a.nc", tmp_path / "b.nc") == []
     ds.assign(v=("x", np.array([1.0, 2.0]))).to_netcdf(tmp_path / "c.nc", engine="h5netcdf")
     assert differences(tmp_path / "a.nc", tmp_path / "c.nc") == ["variable v: values differ (bitwise)"]
+
+
+def _synthetic_atlas(tmp, shape=(3, 20), max_poincare=1024, n_chunks=3):
+    """An atlas merged from chunks of synthetic records (random values, no integration)."""
+    doc = {"name": "synthetic", "params": {"eps": 100.0}, "needs": ["regime", "lambda_max", "poincare"],
+           "sweep": [{"param": "xi2", "linspace": [0.2, 2.0, shape[0]]},
+                     {"param": "gamma", "linspace": [0.1, 2.0, shape[1]]}],
+           "settings": {"max_poincare": max_poincare}}
+    scene = Scene(doc)
+    catalogue = Catalogue(scene)
+    rng = np.random.default_rng(7)
+    paths = []
+    for k in range(n_chunks):
+        chunk = scene.chunk(k, n_chunks)
+        recs = []
+        for _ in chunk.points:
+            r = catalogue.error_record(scene.x0, 0.0, "synthetic")
+            m = int(rng.integers(0, max_poincare + 1))
+            r.update(status=0, lambda_max=rng.standard_normal(), n_crossings=m, x_final=rng.random(4),
+                     poincare=rng.random((m, catalogue.n)), poincare_t=rng.random(m))
+            recs.append(r)
+        paths.append(write_chunk(tmp / f"s{k}.nc", scene, chunk, recs))
+    merge_chunks(paths, tmp / "synthetic.nc")
+    return scene, catalogue, tmp / "synthetic.nc"
+
+
+def test_chunks_hold_whole_points_fit_the_target_and_are_c_order_runs_of_the_grid():
+    from hypothesis import given, settings, strategies as st
+    from stickslip_core.atlas.storage import chunk_shape
+
+    @settings(max_examples=200, deadline=None)
+    @given(st.lists(st.integers(1, 3000), min_size=1, max_size=3), st.lists(st.integers(1, 300), max_size=2),
+           st.sampled_from([1, 4, 8, 16]))
+    def check(outer, inner, itemsize):
+        c = chunk_shape(tuple(outer + inner), tuple(inner), itemsize=itemsize)
+        assert c[len(outer):] == tuple(inner)                       # whole points
+        grid = c[:len(outer)]
+        assert all(1 <= g <= o for g, o in zip(grid, outer))
+        point_bytes = itemsize * int(np.prod(inner))
+        n = int(np.prod(grid))
+        assert n == 1 or n * point_bytes <= 1 << 18                  # within the target, or one point
+        partial = [i for i, (g, o) in enumerate(zip(grid, outer)) if g < o]
+        if partial:                                                  # a run in C order: ones before it
+            assert all(g == 1 for g in grid[:partial[-1]])
+        if n * point_bytes * 2 <= 1 << 18:                           # room left: the whole grid
+            assert grid == tuple(outer) or (partial and grid[partial[-1]] * point_bytes * 2 > 1 << 18)
+    check()
+    assert chunk_shape((0, 5), ()) is None and chunk_shape((4,), (4,)) is None
+
+
+def test_every_per_point_variable_is_chunked_on_disk_and_dask_opens_it_lazily_in_those_blocks(tmp_path):
+    """`xr.open_dataset(path, chunks={})` (the `dask` extra): the HDF5 chunks as dask blocks,
+    values equal to an eager read bitwise, reductions equal to numpy's."""
+    import h5py
+    from stickslip_core.atlas.storage import chunk_shape
+    scene, catalogue, path = _synthetic_atlas(tmp_path)
+    with h5py.File(path, "r") as f:
+        for var in catalogue.variables:
+            shape = scene.shape + catalogue.shape_of(var)
+            assert f[var.name].chunks is not None and f[var.name].chunks[:2] == \
+                chunk_shape(shape, catalogue.shape_of(var), itemsize=f[var.name].dtype.itemsize)[:2], var.name
+    assert h5py.File(path, "r")["poincare"].chunks == (1, 8, 1024, 4)     # 32 KiB a point: 8 in 256 KiB
+    with xr.open_dataset(path, engine="h5netcdf") as eager, \
+            xr.open_dataset(path, engine="h5netcdf", chunks={}) as lazy:
+        assert lazy.poincare.chunks[:2] == ((1, 1, 1), (8, 8, 4))
+        assert lazy.lambda_max.chunks == ((3,), (20,))
+        for name in ("poincare", "lambda_max", "x_final", "n_crossings"):
+            a, b = eager[name].values, lazy[name].compute().values
+            assert a.tobytes() == b.tobytes(), name
+        y2 = lazy.poincare.isel(crossing=0).sel(state="y2").mean()
+        ref = np.nanmean(eager.poincare.isel(crossing=0).sel(state="y2").values)
+        assert float(y2.compute()) == pytest.approx(float(ref), rel=1e-12)
+

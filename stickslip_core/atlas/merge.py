@@ -187,8 +187,11 @@ def merge_chunks(paths, out, scene=None, log=None):
             extra_coords(f, catalogue, used_extra(catalogue))
             targets = {}
             for var in catalogue.variables:
+                # every per-point variable in chunks of the grid (lazy, dask-friendly reads of a
+                # large atlas); the Poincare points, most of the file, also compressed
                 big = var.name in ("poincare", "poincare_t")
-                chunks = chunk_shape(grid_shape + catalogue.shape_of(var), catalogue.shape_of(var)) if big else None
+                chunks = chunk_shape(grid_shape + catalogue.shape_of(var), catalogue.shape_of(var),
+                                     itemsize=16 if var.dtype == "str" else np.dtype(var.dtype).itemsize)
                 v = create_variable(f, var.name, scene.dims + var.extra, var.dtype, chunks=chunks, compress=big)
                 v.attrs.update(var_attrs(var))
                 targets[var.name] = v

@@ -138,15 +138,24 @@ def one_line(exc, limit=200):
     return text if len(text) <= limit else text[:limit] + "..."
 
 
-def chunk_shape(shape, inner, target_bytes=1 << 18):
-    """HDF5 chunk of a padded per-point variable: whole points (``inner`` trailing dims), as
-    many along the last grid (or point) dimension as fit ~256 KiB, one along the others."""
-    per_point = 8 * int(np.prod(inner)) if inner else 8
-    outer = list(shape[:len(shape) - len(inner)])
+def chunk_shape(shape, inner, target_bytes=1 << 18, itemsize=8):
+    """HDF5 chunk of a per-point variable: whole points (``inner`` trailing dims) and, of the grid
+    (or point) dims, as many points as fit ~256 KiB, taken from the last dim backwards (a chunk is
+    a run of the grid in C order, so a row of the last axis is one read). Dask takes these chunks
+    as its blocks (``xr.open_dataset(path, chunks={})``), so that a 1000 x 1000 atlas opens and
+    reduces lazily block by block; 256 KiB is a quarter of HDF5's default chunk cache. None
+    (contiguous) for a variable with no grid dims or a dim of size 0."""
+    n_inner = len(inner)
+    outer = list(shape[:len(shape) - n_inner])
     if not outer or 0 in shape:
         return None
-    lead = [1] * (len(outer) - 1)
-    return tuple(lead + [max(1, min(outer[-1], target_bytes // per_point))] + list(inner))
+    room = max(1, target_bytes // (itemsize * int(np.prod(inner, dtype=np.int64))))
+    chunk = []
+    for size in reversed(outer):
+        take = max(1, min(size, room))
+        chunk.append(take)
+        room //= size if take == size else room
+    return tuple(reversed(chunk)) + tuple(inner)
 
 
 def create_variable(f, name, dims, dtype, data=None, chunks=None, compress=False):
