@@ -24,7 +24,7 @@ class Var:
     name: str
     dtype: str                  # numpy dtype, or "str" for a variable-length string
     extra: tuple                # extra dimensions after the grid (or point) dimensions
-    units: str
+    units: str                  # CF: "1" for a dimensionless number; "" (none) for strings and flags
     long_name: str
     fill: object                # value of a point that failed before producing it
     attrs: dict = field(default_factory=dict)
@@ -37,10 +37,10 @@ def _flags(names):
 def _variables(m, M, n_mass, n_cross):
     """The stored variables: always the first block, the rest as needs ask."""
     v = [
-        Var("regime", "i1", (), "1", "dynamical regime", REGIME_CODE["failed"], _flags(REGIMES)),
+        Var("regime", "i1", (), "", "dynamical regime", REGIME_CODE["failed"], _flags(REGIMES)),
         Var("period", "i4", (), "1", "period in section crossings (0: not periodic)", 0),
-        Var("transversally_unstable", "i1", (), "1",
-            "periodic in the section but lambda_max > 0 (saddle cycle)", 0, {"dtype": "bool"}),
+        Var("transversally_unstable", "i1", (), "",
+            "periodic in the section but lambda_max > 0 (saddle cycle)", 0, {"dtype": "bool", **_flags(("no", "yes"))}),
         Var("n_crossings", "i8", (), "1", "section crossings after the transient (all counted)", 0),
         Var("cycle_time", "f8", (), "1", "period in time of the Newton-confirmed cycle (nan: no cycle)", np.nan),
         Var("cycle_point", "f8", ("state",), "1", "section point of the Newton-confirmed cycle", np.nan),
@@ -53,8 +53,8 @@ def _variables(m, M, n_mass, n_cross):
         Var("averaged_time", "f8", (), "1", "averaging time actually integrated after the transient", np.nan),
         Var("n_steps", "i8", (), "1", "accepted integration steps", 0),
         Var("wall_s", "f8", (), "s", "wall-clock time of the point", np.nan),
-        Var("status", "i1", (), "1", "status of the point's computation", STATUS_CODE["error"], _flags(STATUS)),
-        Var("message", "str", (), "1", "reason of a non-ok status, or the classifier's note", ""),
+        Var("status", "i1", (), "", "status of the point's computation", STATUS_CODE["error"], _flags(STATUS)),
+        Var("message", "str", (), "", "reason of a non-ok status, or the classifier's note", ""),
     ]
     if m >= 1:
         v += [

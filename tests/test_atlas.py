@@ -126,7 +126,7 @@ def test_cf_metadata_and_provenance(tiny):
     raw = xr.open_dataset(tiny)                   # no engine argument (SPEC)
     with raw:
         for name, var in raw.variables.items():
-            assert "units" in var.attrs and "long_name" in var.attrs, name
+            assert "long_name" in var.attrs, name
         assert raw.regime.dtype == np.int8 and raw.status.dtype == np.int8
         assert list(raw.regime.attrs["flag_values"]) == list(range(len(REGIMES)))
         assert raw.regime.attrs["flag_meanings"].split() == list(REGIMES)
@@ -407,3 +407,37 @@ def test_every_per_point_variable_is_chunked_on_disk_and_dask_opens_it_lazily_in
         ref = np.nanmean(eager.poincare.isel(crossing=0).sel(state="y2").values)
         assert float(y2.compute()) == pytest.approx(float(ref), rel=1e-12)
 
+
+def test_atlas_attributes_follow_cf_numbers_take_units_strings_none_flags_are_declared(tiny):
+    """CF-1.10: a dimensionless number has units "1", a string variable and a flag none; each
+    flag variable's flag_values and flag_meanings pair up and cover the stored codes; the swept
+    axes' long names are the system's descriptions; references cite the paper and the methods."""
+    import h5netcdf
+    from stickslip_core.systems import get_system
+    from stickslip_core.systems.stickslip import PARAM_LONG_NAMES
+    scene = load_scene(example_scene_path())
+    with h5netcdf.File(tiny, "r") as f:
+        assert f.attrs["Conventions"] == "CF-1.10"
+        refs = f.attrs["references"]
+        assert "Awrejcewicz" in refs and "Olejnik" in refs and "2003" in refs and "Benettin" in refs
+        method = scene.settings.method
+        assert any(m in refs for m in ("Dormand & Prince", "Steinebach", "Rang & Angermann", "Kutta",
+                                       "Leine")), (method, refs)
+        flags = 0
+        for name, v in f.variables.items():
+            a = dict(v.attrs)
+            assert a.get("long_name"), name
+            if v.dtype.kind in "OSU":
+                assert "units" not in a, f"string variable {name} has units {a.get('units')!r}"
+            elif "flag_meanings" in a:
+                flags += 1
+                meanings, values = a["flag_meanings"].split(), np.asarray(a["flag_values"])
+                assert "units" not in a and len(meanings) == len(values) == len(set(values.tolist())), name
+                assert values.dtype == v.dtype and set(np.unique(v[...]).tolist()) <= set(values.tolist()), name
+            else:
+                assert a.get("units") in ("1", "rad", "s"), name
+        assert flags == 3                                      # regime, status, transversally_unstable
+        for axis in scene.axes:
+            assert f.variables[axis.name].attrs["long_name"] == PARAM_LONG_NAMES[axis.name]
+            assert axis.name in PARAM_LONG_NAMES[axis.name] and "swept" not in PARAM_LONG_NAMES[axis.name]
+    assert set(PARAM_LONG_NAMES) == set(get_system("stickslip").param_names)

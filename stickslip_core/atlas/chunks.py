@@ -66,13 +66,13 @@ def write_chunk(path, scene, chunk, records, meta=None):
             f.dimensions = {"point": len(points), "param": len(names)}
             extra_coords(f, catalogue, used_extra(catalogue))
             v = create_variable(f, "param", ("param",), "str", data=np.array(names, dtype=object))
-            v.attrs.update(long_name="system parameter", units="1")
+            v.attrs.update(long_name="system parameter")
             v = create_variable(f, "params", ("point", "param"), "f8",
                                 data=np.array([scene.system.param_vector(p.params) for p in points])
                                 .reshape(len(points), len(names)))
             v.attrs.update(long_name="full parameter vector of the point", units="1")
             v = create_variable(f, "branch", ("point",), "str", data=np.array([p.branch for p in points], dtype=object))
-            v.attrs.update(long_name="continuation branch (up, down; empty in mode fixed)", units="1")
+            v.attrs.update(long_name="continuation branch (up, down; empty in mode fixed)")
             for var in catalogue.variables:
                 dims = ("point",) + var.extra
                 big = var.name in ("poincare", "poincare_t")

@@ -10,7 +10,7 @@ from ..catalogue import Catalogue
 from ..cost import check_merge_resources
 from ..errors import InputError
 from ..scene import CHUNK_FORMAT, Scene
-from .attributes import provenance
+from .attributes import long_name, provenance
 from .chunks import read_chunk_attrs
 from .integrity import chunk_error, content_digest, var_digest
 from .storage import (HDF5_READ_ERRORS, chunk_shape, create_variable, decode_strings, discard, extra_coords,
@@ -179,11 +179,10 @@ def merge_chunks(paths, out, scene=None, log=None):
             f.dimensions = dict(zip(scene.dims, grid_shape))
             if scene.mode == "follow":
                 v = create_variable(f, "branch", ("branch",), "str", data=np.array(scene.directions, dtype=object))
-                v.attrs.update(long_name="continuation direction", units="1")
+                v.attrs.update(long_name="continuation direction")
             for a in scene.axes:
                 v = create_variable(f, a.name, (a.name,), "f8", data=np.asarray(a.values))
-                v.attrs.update(long_name=f"swept {'initial state' if a.kind == 'state' else 'parameter'} {a.name}",
-                               units="1")
+                v.attrs.update(long_name=long_name(scene.system, a.name, a.kind), units="1")
             extra_coords(f, catalogue, used_extra(catalogue))
             targets = {}
             for var in catalogue.variables:

@@ -57,7 +57,7 @@ def open_atlas(path, decode=True):
                 codes = ds[name]
                 table = np.array(labels)
                 decoded = xr.DataArray(table[codes.values.astype(np.int64)], dims=codes.dims,
-                                       attrs={"long_name": codes.attrs.get("long_name", name), "units": "1",
+                                       attrs={"long_name": codes.attrs.get("long_name", name),
                                               "comment": f"decoded from {name}_code"})
                 ds = ds.rename({name: f"{name}_code"})
                 ds[name] = decoded

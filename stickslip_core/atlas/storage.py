@@ -171,8 +171,9 @@ def create_variable(f, name, dims, dtype, data=None, chunks=None, compress=False
 
 
 def var_attrs(var):
-    """The netCDF attributes of a catalogue variable (``catalogue.Var``)."""
-    a = {"units": var.units, "long_name": var.long_name}
+    """The netCDF attributes of a catalogue variable (``catalogue.Var``): no ``units`` on strings
+    and flags (CF: dimensionless numbers take "1", other variables none)."""
+    a = {"units": var.units, "long_name": var.long_name} if var.units else {"long_name": var.long_name}
     a.update(var.attrs)
     return a
 
@@ -182,7 +183,7 @@ def extra_coords(f, catalogue, names):
     f.dimensions.update({d: catalogue.extra_sizes[d] for d in names})
     if "state" in names:
         v = create_variable(f, "state", ("state",), "str", data=np.array(catalogue.state_names, dtype=object))
-        v.attrs.update(long_name="state component", units="1")
+        v.attrs.update(long_name="state component")
     if "multiplier" in names:
         v = create_variable(f, "multiplier", ("multiplier",), "i4",
                             data=np.arange(1, catalogue.n, dtype=np.int32))

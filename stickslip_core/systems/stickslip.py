@@ -18,6 +18,15 @@ import numba as nb
 
 STATE_NAMES = ("y1", "y1dot", "y2", "y2dot")
 PARAM_NAMES = ("xi1", "xi2", "alpha0", "alpha1", "alpha2", "beta", "beta1", "beta2", "gamma", "v0", "eps")
+# What each parameter is, for the atlases' long_name (CF): from the equations above.
+PARAM_LONG_NAMES = dict(
+    xi1="mass xi1 of mass 1 (coefficient of y1'')", xi2="mass xi2 of mass 2 (coefficient of y2'')",
+    alpha0="damping alpha0 of the damper between the masses", alpha1="damping alpha1 of mass 1 to the frame",
+    alpha2="damping alpha2 of mass 2 to the frame", beta="friction amplitude beta of mass 2 over mass 1's",
+    beta1="linear stiffness beta1 of each mass's spring to the frame",
+    beta2="cubic stiffness beta2 of the springs (> 0: hardening)",
+    gamma="friction decay gamma with sliding speed, f(w) ~ 1 / (1 + gamma |w|)", v0="belt velocity v0",
+    eps="friction smoothing eps, f(w) ~ arctan(eps w) (infinite: dry friction)")
 # Index constants: numba freezes module globals at compile time, so these cost nothing in
 # the kernels; tests check that each constant's name matches PARAM_NAMES at its position.
 (XI1, XI2, ALPHA0, ALPHA1, ALPHA2, BETA, BETA1, BETA2, GAMMA, V0, EPS) = range(len(PARAM_NAMES))

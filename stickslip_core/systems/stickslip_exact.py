@@ -32,7 +32,7 @@ so a parameter set runs unchanged on both models.
 import numba as nb
 
 from .stickslip import (ALPHA0, ALPHA1, ALPHA2, BETA, BETA1, BETA2, DEFAULT_SECTION, DEFAULT_X0,  # noqa: F401
-                        DEFAULTS, EPS, GAMMA, PARAM_NAMES, STATE_NAMES, V0, XI1, XI2)
+                        DEFAULTS, EPS, GAMMA, PARAM_LONG_NAMES, PARAM_NAMES, STATE_NAMES, V0, XI1, XI2)
 
 N_CONTACTS = 2
 STICK = 0            # mode code of a stuck contact; slipping contacts carry their branch +1 / -1
