@@ -29,6 +29,7 @@ import bench_common as bc  # noqa: E402
 
 from stickslip_core import attractors as A  # noqa: E402
 from stickslip_core.atlas import open_atlas  # noqa: E402
+from stickslip_core.formatting import plain_text  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 OUT = ROOT / "benchmarks" / "out"
@@ -88,7 +89,7 @@ def between_along(ds, name, along):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(description=plain_text(__doc__.split("\n\n")[0]))
     ap.add_argument("--results", default=str(ROOT / "results" / "basins"))
     ap.add_argument("--docs", default=str(ROOT / "docs" / "basins.md"))
     a = ap.parse_args(argv)

@@ -37,6 +37,7 @@ from stickslip_core import continuation as C  # noqa: E402
 from stickslip_core.atlas import open_atlas  # noqa: E402
 from stickslip_core.point import compute_point  # noqa: E402
 from stickslip_core.settings import Settings  # noqa: E402
+from stickslip_core.formatting import plain_text  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 OUT = ROOT / "benchmarks" / "out"
@@ -183,7 +184,7 @@ def multipliers(branch, k=3):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(description=plain_text(__doc__.split("\n\n")[0]))
     ap.add_argument("--step", type=float, default=5e-4, help="the follow sweeps' step in gamma (default 5e-4)")
     ap.add_argument("--max-points", type=int, default=200)
     ap.add_argument("--docs", default=str(ROOT / "docs" / "continuation.md"))

@@ -54,6 +54,8 @@ import yaml  # noqa: E402
 
 import bench_common as bc  # noqa: E402
 
+from stickslip_core.formatting import plain_text  # noqa: E402
+
 ROOT = Path(__file__).resolve().parent.parent
 OUT = ROOT / "benchmarks" / "out"
 SCENE = "chaos_xi2_gamma"
@@ -371,7 +373,7 @@ def projection_rows(wall, chunk, rng, quick):
 # ---------------------------------------------------------------------------------------------
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap = argparse.ArgumentParser(description=plain_text(__doc__.split("\n")[0]))
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--atlas", default=str(ROOT / "results" / SCENE / "atlas.nc"),
                     help="the default 2-D scene's atlas from `make run` (default: %(default)s)")

@@ -61,6 +61,7 @@ from stickslip_core.orbit import resolve_method
 from stickslip_core.point import compute_point
 from stickslip_core.settings import Settings
 from stickslip_core.systems import get_system
+from stickslip_core.formatting import plain_text
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "reproduce"))
@@ -573,7 +574,7 @@ def write_rows(rows, path, header):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="benchmarks/eps.py", description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(prog="benchmarks/eps.py", description=plain_text(__doc__.split("\n\n")[0]))
     ap.add_argument("--cases", default=",".join(CASES))
     ap.add_argument("--eps", default=",".join(f"{e:g}" for e in EPS))
     ap.add_argument("--transient", type=float, default=500.0)

@@ -24,6 +24,7 @@ from stickslip_core.lyapunov import quantile  # noqa: E402
 from stickslip_core.point import compute_point  # noqa: E402
 from stickslip_core.regimes import CODE  # noqa: E402
 from stickslip_core.settings import Settings  # noqa: E402
+from stickslip_core.formatting import plain_text  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 OUT = ROOT / "benchmarks" / "out"
@@ -67,7 +68,7 @@ def converged_eps(rows, exact):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(description=plain_text(__doc__.split("\n\n")[0]))
     ap.add_argument("--cells", type=int, default=len(CELLS))
     ap.add_argument("--jobs", type=int, default=2)
     args = ap.parse_args(argv)

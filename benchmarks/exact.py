@@ -48,6 +48,7 @@ import numpy as np
 
 from stickslip_core.point import compute_point
 from stickslip_core.settings import Settings
+from stickslip_core.formatting import plain_text
 
 CASES = {
     "fig03": (dict(gamma=3, beta=1, v0=0.2, alpha0=0, alpha1=0, alpha2=0, beta1=0.1, beta2=0.1, xi1=0.1, xi2=0.1),
@@ -86,7 +87,7 @@ def _poincare_diff(a, b, k=20):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(description=plain_text(__doc__.split("\n\n")[0]))
     ap.add_argument("--time", type=float, default=2000.0)
     ap.add_argument("--eps", type=float, default=1e3)
     ap.add_argument("--rtols", default="1e-8,1e-6", help="tolerances (both models), comma-separated")

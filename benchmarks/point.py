@@ -58,6 +58,7 @@ from stickslip_core.integrators import METHODS, layout as L  # noqa: E402
 from stickslip_core.orbit import resolve_method, run_orbit  # noqa: E402
 from stickslip_core.settings import Settings  # noqa: E402
 from stickslip_core.systems import REGISTRY, get_system  # noqa: E402
+from stickslip_core.formatting import plain_text  # noqa: E402
 
 OUT = Path(__file__).resolve().parent / "out"
 
@@ -92,7 +93,7 @@ STARTUP_FIELDS = ("run", "command", "wall_s", "cpu_s", "returncode")
 
 
 def build_parser():
-    ap = argparse.ArgumentParser(prog="stickslip bench point", description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(prog="stickslip bench point", description=plain_text(__doc__.split("\n\n")[0]))
     ap.add_argument("--quick", action="store_true", help="short horizons and ladders (a smoke run)")
     ap.add_argument("--out", default=str(OUT), help="directory of the CSV files (default benchmarks/out)")
     ap.add_argument("--repeats", type=int, default=3, help="timing repeats, the median is kept (default 3)")

@@ -36,6 +36,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import rule_2026_12 as old_rule  # noqa: E402
 from stickslip_core.batches import batch_stderr  # noqa: E402
+from stickslip_core.formatting import plain_text  # noqa: E402
 from stickslip_core.lyapunov import exponents_from_run, quantile  # noqa: E402
 from stickslip_core.orbit import run_orbit  # noqa: E402
 from stickslip_core.point import at_rest, compute_point  # noqa: E402
@@ -294,7 +295,7 @@ def markdown(ref, rows, sums, args, torus=()):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(description=plain_text(__doc__.split("\n\n")[0]))
     ap.add_argument("--cells", type=int, default=240)
     ap.add_argument("--seed", type=int, default=20261220)
     ap.add_argument("--jobs", type=int, default=2)

@@ -34,6 +34,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import bench_common as bc  # noqa: E402
 from stickslip_core.point import compute_point  # noqa: E402
 from stickslip_core.scene import load_scene  # noqa: E402
+from stickslip_core.formatting import plain_text  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 FIELDS = ("scene", "point", "method", "rtol", "atol", "method_used", "cpu_s", "wall_s", "n_steps", "status", "regime",
@@ -76,7 +77,7 @@ def compare_tolerances(rows, base):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(description=plain_text(__doc__.split("\n\n")[0]))
     ap.add_argument("--per-axis", type=int, default=5)
     ap.add_argument("--max-wall", type=float, default=10.0,
                     help="wall-clock limit per run of the side-by-side methods (not of auto), s")

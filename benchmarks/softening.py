@@ -18,6 +18,7 @@ import numpy as np
 
 from stickslip_core.orbit import run_orbit
 from stickslip_core.settings import Settings
+from stickslip_core.formatting import plain_text
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "reproduce"))
 from paper import CASES  # noqa: E402  reproduce/paper.py: the captions as data
@@ -33,7 +34,7 @@ SCENES = {  # SPEC's bifurcation families at one parameter value each
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=plain_text(__doc__.splitlines()[0]))
     ap.add_argument("--time", type=float, default=200.0, help="integration time of each run")
     ap.add_argument("--out", default="benchmarks/out/softening.csv")
     args = ap.parse_args(argv)

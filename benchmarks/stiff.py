@@ -40,6 +40,7 @@ import numpy as np
 
 from stickslip_core.point import compute_point
 from stickslip_core.settings import Settings
+from stickslip_core.formatting import plain_text
 
 # The Fig. 12 / Fig. 28 family (SPEC scene table; xi1 = 0.1 as in Fig. 28's caption).
 _FIG12 = dict(gamma=2.03, beta=21, v0=0.2, alpha0=0.0045, alpha1=0.01, alpha2=0.19, beta1=0.12, beta2=0.2,
@@ -122,7 +123,7 @@ def _floats(text):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(description=plain_text(__doc__.split("\n\n")[0]))
     ap.add_argument("--time", type=float, default=2000.0)
     ap.add_argument("--cases", default=",".join(CASES))
     ap.add_argument("--exponents", type=int, default=1)

@@ -43,6 +43,7 @@ sys.path.insert(0, str(ROOT))
 from stickslip_core.atlas import Catalogue, differences, write_chunk  # noqa: E402
 from stickslip_core.atlas.attributes import VOLATILE_ATTRS  # noqa: E402
 from stickslip_core.scene import Scene  # noqa: E402
+from stickslip_core.formatting import plain_text  # noqa: E402
 
 FIG28 = dict(beta=21.0, v0=0.2, alpha0=0.0045, alpha1=0.01, alpha2=0.19, beta1=0.12, beta2=0.2, xi1=0.1, eps=100.0)
 
@@ -331,7 +332,7 @@ def part_d(args):
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=plain_text(__doc__.splitlines()[0]))
     ap.add_argument("--quick", action="store_true", help="smaller grid and merge")
     ap.add_argument("--skip-merge", action="store_true")
     ap.add_argument("--skip-scaling", action="store_true")

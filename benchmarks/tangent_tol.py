@@ -36,6 +36,7 @@ import bench_common as bc  # noqa: E402
 from stiff import CASES  # noqa: E402
 from stickslip_core.point import compute_point  # noqa: E402
 from stickslip_core.settings import Settings  # noqa: E402
+from stickslip_core.formatting import plain_text  # noqa: E402
 
 _FAMILY = dict(beta=21, v0=0.2, alpha0=0.0045, alpha1=0.01, alpha2=0.19, beta1=0.12, beta2=0.2, xi1=0.1, eps=1e3)
 _FAMILY_X0 = (-0.1, 0.0, 0.2, 0.0)
@@ -60,7 +61,7 @@ def _point(name, settings):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(description=plain_text(__doc__.split("\n\n")[0]))
     ap.add_argument("--factors", default="1,10,100")
     ap.add_argument("--method", default="switch")
     ap.add_argument("--cases", default=",".join(POINTS))

@@ -62,6 +62,7 @@ from stickslip_core import __version__  # noqa: E402
 from stickslip_core.orbit import resolve_method  # noqa: E402
 from stickslip_core.settings import Settings  # noqa: E402
 from stickslip_core.systems import get_system  # noqa: E402
+from stickslip_core.formatting import plain_text  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
@@ -685,7 +686,7 @@ def docs_only(args, cases, out, point_dir):
 
 
 def build_parser():
-    ap = argparse.ArgumentParser(prog="stickslip bench work-precision", description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(prog="stickslip bench work-precision", description=plain_text(__doc__.split("\n\n")[0]))
     ap.add_argument("--quick", action="store_true", help="two cases, short horizons and ladders (a smoke run)")
     ap.add_argument("--cases", help="comma-separated subset of the cases")
     ap.add_argument("--out", default=str(OUT), help="directory of the CSV files and figures (default benchmarks/out)")

@@ -34,6 +34,7 @@ from stickslip_core.formatting import format_number
 from stickslip_core.point import compute_point
 from stickslip_core.settings import Settings
 from stickslip_core.trajectory import point_trajectory
+from stickslip_core.formatting import plain_text
 
 SECTION_FOR_MAP = {"y1": "y2dot=0:-", "y2": "y1dot=0:-"}
 
@@ -412,7 +413,7 @@ def _store(path, outcome):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="python reproduce/paper.py", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="python reproduce/paper.py", description=plain_text(__doc__.splitlines()[0]))
     ap.add_argument("--out", default="docs", help="docs directory: figures into OUT/figures, table into OUT/paper.md")
     ap.add_argument("--cases", help="comma-separated subset of " + ",".join(c.name for c in CASES))
     ap.add_argument("--transient", type=float, default=500.0)

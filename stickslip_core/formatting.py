@@ -4,6 +4,7 @@ One place for each, so that a message, a progress line and a figure label that s
 kind of number show it alike.
 """
 import math
+import re
 
 
 def format_bytes(n):
@@ -62,3 +63,13 @@ def format_with_error(value, stderr, plus_minus="±"):
         return f"{value:.{decimals}f} {plus_minus} {stderr:.{decimals}f}"
     step = 10.0 ** -decimals
     return f"{round(value / step) * step:.0f} {plus_minus} {round(stderr / step) * step:.0f}"
+
+
+def plain_text(rst):
+    """reStructuredText as a terminal shows it (a script's docstring as its ``--help``):
+    ````literal````, ```title`_`` and ``:role:`x``` lose their markup, a paragraph's closing
+    ``::`` becomes ``:``; argparse rewraps the lines."""
+    text = re.sub(r":[\w-]+:`([^`]+)`", r"\1", rst)
+    text = re.sub(r"``([^`]+)``", r"\1", text)
+    text = re.sub(r"`([^`]+)`_{0,2}", r"\1", text)
+    return re.sub(r"(\S)::[ \t]*$", r"\1:", text, flags=re.M)

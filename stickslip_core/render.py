@@ -392,14 +392,15 @@ def _draw_exponents(ax, result):
         ok = np.isfinite(y)
         ax.plot(t[ok], y[ok], lw=1.2, color=f"C{k}", label=label)
     # A sticking mass contracts at rates of 1e2..1e4: on a linear axis the upper exponents would
-    # be flat lines at 0. A symmetric log axis, linear around the upper ones, shows both.
+    # be flat lines at 0. A symmetric log axis shows both, linear only below the scale of the
+    # first two (exponents_linthresh), so that each of them has decades of its own.
     lam = np.asarray(result.exponents, float)
     lam = lam[np.isfinite(lam)]
     if lam.size >= 2:
         top = max(abs(lam[0]), abs(lam[1]), 0.01)
         if lam.min() < -50.0 * top:
-            # A power of ten as the threshold keeps the decade ticks out of the linear band.
-            ax.set_yscale("symlog", linthresh=10.0 ** math.ceil(math.log10(3.0 * top)), linscale=2.0)
+            ax.set_yscale("symlog", linthresh=exponents_linthresh(result.exponents, result.exponents_stderr),
+                          linscale=1.0)
     ax.axhline(0.0, color="k", lw=0.6, ls=":")
     ax.set_xlabel("averaging time $t$ (after the transient)")
     ax.set_ylabel(r"running estimate of $\lambda_i$")
@@ -413,6 +414,20 @@ def _draw_exponents(ax, result):
     if math.isfinite(result.kaplan_yorke):
         parts.append(f"$d_L$ = {result.kaplan_yorke:.3f}")
     ax.legend(title=", ".join(parts) or None, fontsize=8, title_fontsize=8, loc="best", framealpha=0.85)
+
+
+def exponents_linthresh(exponents, stderr, floor=1e-3):
+    """The linear band of the exponents' symlog axis: the power of ten at or below the smallest
+    scale of lambda1 and lambda2, each its |value| where it is resolved (beyond two standard
+    errors), else twice its standard error (its noise), and at least ``floor`` (the default
+    lambda_floor). Below that band an exponent is zero within its error; above it, log decades."""
+    scales = []
+    for k in range(min(2, len(exponents))):
+        lam = abs(float(exponents[k]))
+        se = float(stderr[k]) if k < len(stderr) and math.isfinite(float(stderr[k])) else 0.0
+        scales.append(lam if lam > 2.0 * se else 2.0 * se)
+    s = max(min(scales, default=floor), floor)
+    return 10.0 ** math.floor(math.log10(s))
 
 
 def make_exponents(result):

@@ -211,3 +211,20 @@ def test_the_lean_dp5_loop_is_bitwise_the_driver(system, case, m, T, rtol, paper
     assert z.tobytes() == st.z[:n * (1 + m)].tobytes()
     if m:
         assert np.float64(logs).tobytes() == np.float64(st.acc[L.ACC_LOG0]).tobytes()
+
+
+def test_plain_text_drops_restructuredtext_markup():
+    from stickslip_core.formatting import plain_text
+    assert plain_text("``stickslip basins`` of `Fig. 9`_ and :func:`compute_point`; run::") == \
+        "stickslip basins of Fig. 9 and compute_point; run:"
+    assert plain_text("no markup: a::b stays") == "no markup: a::b stays"
+
+
+@pytest.mark.parametrize("name", sorted(SCRIPTS))
+def test_every_benchmarks_help_reads_as_plain_text(name, capsys):
+    with pytest.raises(SystemExit) as info:
+        main(["bench", name, "--help"])
+    assert info.value.code == 0
+    text = capsys.readouterr().out
+    assert text.startswith("usage:") and "``" not in text and not re.search(r"\S::\s*$", text, re.M), text
+    assert not re.search(r":\w+:`", text) and "`_" not in text, text

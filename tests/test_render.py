@@ -457,3 +457,39 @@ def test_paper_differences_name_the_violated_identities(paper):
     res.exponents = np.array([0.23, -0.01, -0.15, -0.28])
     res.divergence_mean = -0.21
     assert "mean divergence" not in paper.differences(fig, res)
+
+
+def _sticking_result():
+    """A periodic sticking point as the paper's Fig. 3 gives it (exponents 0.129, 0, -4691, -4691,
+    the last two with standard errors of 72): running estimates that settle on the final values."""
+    from types import SimpleNamespace
+    ex, se = np.array([0.128777, 0.0, -4691.285, -4691.416]), np.array([0.0, 0.0, 71.9, 71.9])
+    t = np.linspace(2.0, 200.0, 100)
+    hist = ex + (np.array([0.05, 0.02, 300.0, 300.0]) / t[:, None]) * np.cos(t)[:, None]
+    params = dict(gamma=3.0, beta=1.0, v0=0.2, alpha0=0.0, alpha1=0.0, alpha2=0.0, beta1=0.1, beta2=0.1,
+                  xi1=0.1, xi2=0.1, eps=1e3)
+    return SimpleNamespace(history_t=t, history=hist, exponents=ex, exponents_stderr=se, system="stickslip",
+                           divergence_mean=float(ex.sum()), kaplan_yorke=2.0, regime="periodic", period=1,
+                           transversally_unstable=True, status="ok", params=params)
+
+
+def test_the_exponent_axis_gives_lambda1_and_lambda2_room_beside_the_sticking_ones():
+    """The symlog axis is linear only below lambda1's and lambda2's own scale: lambda1 = 0.129
+    stands clear of lambda2 = 0 (a tenth of the panel and more), the sticking exponents still show."""
+    res = _sticking_result()
+    ax = render.make_exponents(res).axes[0]
+    assert ax.get_yscale() == "symlog"
+    height = [float(ax.transAxes.inverted().transform(ax.transData.transform((0.0, v)))[1]) for v in res.exponents]
+    assert height[0] - height[1] > 0.1, height
+    assert all(0.0 <= h <= 1.0 for h in height), height
+    assert ax.get_yaxis().get_transform().linthresh < res.exponents[0]
+
+
+@pytest.mark.parametrize("ex, se, want", [
+    ((0.129, 0.0, -4691.0), (0.0, 0.0, 72.0), 1e-3),      # lambda2 exact zero: the floor
+    ((0.129, 0.021, -4691.0), (0.001, 0.002, 72.0), 1e-2),  # both resolved: the smaller
+    ((0.5, 0.001, -30.0), (0.01, 0.01, 1.0), 1e-2),         # lambda2 within its error: its noise
+    ((3.0, 2.0, -3000.0), (0.01, 0.01, 1.0), 1.0),
+])
+def test_the_linear_band_is_the_power_of_ten_below_the_first_two_exponents_scale(ex, se, want):
+    assert render.exponents_linthresh(np.array(ex), np.array(se)) == pytest.approx(want)
