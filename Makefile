@@ -7,10 +7,12 @@ STAMP := $(VENV)/.installed
 
 .PHONY: run run-point test test-extensive venv clean
 
-$(STAMP): pyproject.toml
+# constraints.txt: the exact versions CI tested (pyproject.toml keeps open ranges for users);
+# refresh it with `$(BIN)/python tools/freeze_constraints.py` after an upgrade that passed.
+$(STAMP): pyproject.toml constraints.txt
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test]'
+	$(BIN)/python -m pip install --quiet -c constraints.txt -e '.[test]'
 	touch $(STAMP)
 
 venv: $(STAMP)
