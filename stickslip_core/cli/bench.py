@@ -36,6 +36,8 @@ SCRIPTS = {
                       "bitwise before/after of the default run's atlases and the paper's points at two commits"),
     "continuation": Script("benchmarks/continuation.py",
                            "continuation of cycles against independent truth, and its cost (docs/continuation.md)"),
+    "counter": Script("benchmarks/counter.py",
+                      "the sweep's one-sided work counter against mpi4py.util.sync.Counter on 2 ranks"),
     "cost-model": Script("benchmarks/cost_model.py",
                          "from measured runs to the time of a 1000 x 1000 atlas on N cores (docs/cost_model.md)"),
     "eps": Script("benchmarks/eps.py",
