@@ -203,10 +203,11 @@ def test_a_chunk_shared_by_two_scenes_fits_both(tmp_path):
     assert differences(tmp_path / "a.nc", tmp_path / "b.nc") == []
 
 
-def _synthetic_chunks(scene, tmp, n):
-    """Chunk files with random Poincare data (incompressible), no integration."""
+def _synthetic_chunks(scene, tmp, n, seed=5, fill=None):
+    """Chunk files with random Poincare data (incompressible), no integration; ``fill(record,
+    rng, catalogue)`` changes each record further."""
     catalogue = Catalogue(scene)
-    rng = np.random.default_rng(5)
+    rng = np.random.default_rng(seed)
     paths = []
     for k in range(n):
         chunk = scene.chunk(k, n)
@@ -215,6 +216,8 @@ def _synthetic_chunks(scene, tmp, n):
             r = catalogue.error_record(scene.x0, 0.0, "synthetic")
             r["poincare"] = rng.random((catalogue.n_cross, catalogue.n))
             r["poincare_t"] = rng.random(catalogue.n_cross)
+            if fill:
+                fill(r, rng, catalogue)
             recs.append(r)
         paths.append(write_chunk(tmp / f"s{k}of{n}.nc", scene, chunk, recs))
     return paths
@@ -343,19 +346,13 @@ def _synthetic_atlas(tmp, shape=(3, 20), max_poincare=1024, n_chunks=3):
                      {"param": "gamma", "linspace": [0.1, 2.0, shape[1]]}],
            "settings": {"max_poincare": max_poincare}}
     scene = Scene(doc)
+
+    def fill(r, rng, catalogue):
+        m = int(rng.integers(0, max_poincare + 1))           # crossings stored: some of the rows NaN
+        r.update(status=0, lambda_max=rng.standard_normal(), n_crossings=m, x_final=rng.random(4),
+                 poincare=r["poincare"][:m], poincare_t=r["poincare_t"][:m])
+    paths = _synthetic_chunks(scene, tmp, n_chunks, seed=7, fill=fill)
     catalogue = Catalogue(scene)
-    rng = np.random.default_rng(7)
-    paths = []
-    for k in range(n_chunks):
-        chunk = scene.chunk(k, n_chunks)
-        recs = []
-        for _ in chunk.points:
-            r = catalogue.error_record(scene.x0, 0.0, "synthetic")
-            m = int(rng.integers(0, max_poincare + 1))
-            r.update(status=0, lambda_max=rng.standard_normal(), n_crossings=m, x_final=rng.random(4),
-                     poincare=rng.random((m, catalogue.n)), poincare_t=rng.random(m))
-            recs.append(r)
-        paths.append(write_chunk(tmp / f"s{k}.nc", scene, chunk, recs))
     merge_chunks(paths, tmp / "synthetic.nc")
     return scene, catalogue, tmp / "synthetic.nc"
 
