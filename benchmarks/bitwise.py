@@ -38,10 +38,10 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+# this script also runs with the --before tree's package: it imports only what every tree has
 from stickslip_core.atlas import VOLATILE_ATTRS, differences
 from stickslip_core.point import compute_point
 from stickslip_core.settings import Settings
-from stickslip_core.formatting import plain_text
 
 ROOT = Path(__file__).resolve().parent.parent
 OUT = ROOT / "benchmarks" / "out"
@@ -273,7 +273,7 @@ def run(args):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=plain_text(__doc__.split("\n\n")[0]))
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
     c = sub.add_parser("capture", help="compute the points and the default run in one tree")
     c.add_argument("out")
