@@ -38,6 +38,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+# this script also runs with the --before tree's package: it imports only what every tree has
 from stickslip_core.atlas import VOLATILE_ATTRS, differences
 from stickslip_core.point import compute_point
 from stickslip_core.settings import Settings

@@ -126,7 +126,7 @@ def test_cf_metadata_and_provenance(tiny):
     raw = xr.open_dataset(tiny)                   # no engine argument (SPEC)
     with raw:
         for name, var in raw.variables.items():
-            assert "units" in var.attrs and "long_name" in var.attrs, name
+            assert "long_name" in var.attrs, name
         assert raw.regime.dtype == np.int8 and raw.status.dtype == np.int8
         assert list(raw.regime.attrs["flag_values"]) == list(range(len(REGIMES)))
         assert raw.regime.attrs["flag_meanings"].split() == list(REGIMES)
@@ -203,10 +203,11 @@ def test_a_chunk_shared_by_two_scenes_fits_both(tmp_path):
     assert differences(tmp_path / "a.nc", tmp_path / "b.nc") == []
 
 
-def _synthetic_chunks(scene, tmp, n):
-    """Chunk files with random Poincare data (incompressible), no integration."""
+def _synthetic_chunks(scene, tmp, n, seed=5, fill=None):
+    """Chunk files with random Poincare data (incompressible), no integration; ``fill(record,
+    rng, catalogue)`` changes each record further."""
     catalogue = Catalogue(scene)
-    rng = np.random.default_rng(5)
+    rng = np.random.default_rng(seed)
     paths = []
     for k in range(n):
         chunk = scene.chunk(k, n)
@@ -215,6 +216,8 @@ def _synthetic_chunks(scene, tmp, n):
             r = catalogue.error_record(scene.x0, 0.0, "synthetic")
             r["poincare"] = rng.random((catalogue.n_cross, catalogue.n))
             r["poincare_t"] = rng.random(catalogue.n_cross)
+            if fill:
+                fill(r, rng, catalogue)
             recs.append(r)
         paths.append(write_chunk(tmp / f"s{k}of{n}.nc", scene, chunk, recs))
     return paths
@@ -334,3 +337,104 @@ def test_a_file_with_a_nan_fill_value_does_not_differ_from_its_copy(tmp_path):
     assert differences(tmp_path / "a.nc", tmp_path / "b.nc") == []
     ds.assign(v=("x", np.array([1.0, 2.0]))).to_netcdf(tmp_path / "c.nc", engine="h5netcdf")
     assert differences(tmp_path / "a.nc", tmp_path / "c.nc") == ["variable v: values differ (bitwise)"]
+
+
+def _synthetic_atlas(tmp, shape=(3, 20), max_poincare=1024, n_chunks=3):
+    """An atlas merged from chunks of synthetic records (random values, no integration)."""
+    doc = {"name": "synthetic", "params": {"eps": 100.0}, "needs": ["regime", "lambda_max", "poincare"],
+           "sweep": [{"param": "xi2", "linspace": [0.2, 2.0, shape[0]]},
+                     {"param": "gamma", "linspace": [0.1, 2.0, shape[1]]}],
+           "settings": {"max_poincare": max_poincare}}
+    scene = Scene(doc)
+
+    def fill(r, rng, catalogue):
+        m = int(rng.integers(0, max_poincare + 1))           # crossings stored: some of the rows NaN
+        r.update(status=0, lambda_max=rng.standard_normal(), n_crossings=m, x_final=rng.random(4),
+                 poincare=r["poincare"][:m], poincare_t=r["poincare_t"][:m])
+    paths = _synthetic_chunks(scene, tmp, n_chunks, seed=7, fill=fill)
+    catalogue = Catalogue(scene)
+    merge_chunks(paths, tmp / "synthetic.nc")
+    return scene, catalogue, tmp / "synthetic.nc"
+
+
+def test_chunks_hold_whole_points_fit_the_target_and_are_c_order_runs_of_the_grid():
+    from hypothesis import given, settings, strategies as st
+    from stickslip_core.atlas.storage import chunk_shape
+
+    @settings(max_examples=200, deadline=None)
+    @given(st.lists(st.integers(1, 3000), min_size=1, max_size=3), st.lists(st.integers(1, 300), max_size=2),
+           st.sampled_from([1, 4, 8, 16]))
+    def check(outer, inner, itemsize):
+        c = chunk_shape(tuple(outer + inner), tuple(inner), itemsize=itemsize)
+        assert c[len(outer):] == tuple(inner)                       # whole points
+        grid = c[:len(outer)]
+        assert all(1 <= g <= o for g, o in zip(grid, outer))
+        point_bytes = itemsize * int(np.prod(inner))
+        n = int(np.prod(grid))
+        assert n == 1 or n * point_bytes <= 1 << 18                  # within the target, or one point
+        partial = [i for i, (g, o) in enumerate(zip(grid, outer)) if g < o]
+        if partial:                                                  # a run in C order: ones before it
+            assert all(g == 1 for g in grid[:partial[-1]])
+        if n * point_bytes * 2 <= 1 << 18:                           # room left: the whole grid
+            assert grid == tuple(outer) or (partial and grid[partial[-1]] * point_bytes * 2 > 1 << 18)
+    check()
+    assert chunk_shape((0, 5), ()) is None and chunk_shape((4,), (4,)) is None
+
+
+def test_every_per_point_variable_is_chunked_on_disk_and_dask_opens_it_lazily_in_those_blocks(tmp_path):
+    """`xr.open_dataset(path, chunks={})` (the `dask` extra): the HDF5 chunks as dask blocks,
+    values equal to an eager read bitwise, reductions equal to numpy's."""
+    import h5py
+    from stickslip_core.atlas.storage import chunk_shape
+    scene, catalogue, path = _synthetic_atlas(tmp_path)
+    with h5py.File(path, "r") as f:
+        for var in catalogue.variables:
+            shape = scene.shape + catalogue.shape_of(var)
+            assert f[var.name].chunks is not None and f[var.name].chunks[:2] == \
+                chunk_shape(shape, catalogue.shape_of(var), itemsize=f[var.name].dtype.itemsize)[:2], var.name
+    assert h5py.File(path, "r")["poincare"].chunks == (1, 8, 1024, 4)     # 32 KiB a point: 8 in 256 KiB
+    with xr.open_dataset(path, engine="h5netcdf") as eager, \
+            xr.open_dataset(path, engine="h5netcdf", chunks={}) as lazy:
+        assert lazy.poincare.chunks[:2] == ((1, 1, 1), (8, 8, 4))
+        assert lazy.lambda_max.chunks == ((3,), (20,))
+        for name in ("poincare", "lambda_max", "x_final", "n_crossings"):
+            a, b = eager[name].values, lazy[name].compute().values
+            assert a.tobytes() == b.tobytes(), name
+        y2 = lazy.poincare.isel(crossing=0).sel(state="y2").mean()
+        ref = np.nanmean(eager.poincare.isel(crossing=0).sel(state="y2").values)
+        assert float(y2.compute()) == pytest.approx(float(ref), rel=1e-12)
+
+
+def test_atlas_attributes_follow_cf_numbers_take_units_strings_none_flags_are_declared(tiny):
+    """CF-1.10: a dimensionless number has units "1", a string variable and a flag none; each
+    flag variable's flag_values and flag_meanings pair up and cover the stored codes; the swept
+    axes' long names are the system's descriptions; references cite the paper and the methods."""
+    import h5netcdf
+    from stickslip_core.systems import get_system
+    from stickslip_core.systems.stickslip import PARAM_LONG_NAMES
+    scene = load_scene(example_scene_path())
+    with h5netcdf.File(tiny, "r") as f:
+        assert f.attrs["Conventions"] == "CF-1.10"
+        refs = f.attrs["references"]
+        assert "Awrejcewicz" in refs and "Olejnik" in refs and "2003" in refs and "Benettin" in refs
+        method = scene.settings.method
+        assert any(m in refs for m in ("Dormand & Prince", "Steinebach", "Rang & Angermann", "Kutta",
+                                       "Leine")), (method, refs)
+        flags = 0
+        for name, v in f.variables.items():
+            a = dict(v.attrs)
+            assert a.get("long_name"), name
+            if v.dtype.kind in "OSU":
+                assert "units" not in a, f"string variable {name} has units {a.get('units')!r}"
+            elif "flag_meanings" in a:
+                flags += 1
+                meanings, values = a["flag_meanings"].split(), np.asarray(a["flag_values"])
+                assert "units" not in a and len(meanings) == len(values) == len(set(values.tolist())), name
+                assert values.dtype == v.dtype and set(np.unique(v[...]).tolist()) <= set(values.tolist()), name
+            else:
+                assert a.get("units") in ("1", "rad", "s"), name
+        assert flags == 3                                      # regime, status, transversally_unstable
+        for axis in scene.axes:
+            assert f.variables[axis.name].attrs["long_name"] == PARAM_LONG_NAMES[axis.name]
+            assert axis.name in PARAM_LONG_NAMES[axis.name] and "swept" not in PARAM_LONG_NAMES[axis.name]
+    assert set(PARAM_LONG_NAMES) == set(get_system("stickslip").param_names)
