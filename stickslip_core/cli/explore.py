@@ -45,6 +45,7 @@ def run(args):
         raise
     print(f"stickslip explore: serving {len(explorer.views)} atlas(es) at\n    {explorer.url}\n"
           f"(127.0.0.1 only; the token in the URL is needed; Ctrl-C stops)", file=sys.stderr, flush=True)
+    # the URL is printed, not logged: -q must not hide the one thing the user needs
     if not args.no_browser:
         import webbrowser
         webbrowser.open(explorer.url)

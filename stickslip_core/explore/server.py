@@ -14,8 +14,8 @@ names the server makes; no request runs code or a command of the client's choosi
 import base64
 import hmac
 import json
+import logging
 import secrets
-import sys
 import threading
 from http import HTTPStatus
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
@@ -30,6 +30,7 @@ from ..errors import InputError
 from .jobs import FIGURE_NAMES, Jobs, recompute_cell, sweep_box
 from .views import AtlasView, continuation_curves, curves_for, difference
 
+log = logging.getLogger(__name__)
 LOOPBACK = "127.0.0.1"
 TOKEN_HEADER = "X-Stickslip-Token"
 MAX_BODY = 64 * 1024
@@ -275,12 +276,15 @@ def _handler(explorer):
         server_version = f"stickslip-explore/{__version__}"
 
         def log_request(self, code="-", size="-"):
-            if explorer.verbose or not str(code).startswith(("2", "3")):
-                super().log_request(code, size)
+            ok = str(getattr(code, "value", code)).startswith(("2", "3"))
+            level = (logging.INFO if explorer.verbose else logging.DEBUG) if ok else logging.WARNING
+            log.log(level, "%s %s", self.requestline.replace(explorer.token, "<token>"), getattr(code, "value", code))
+
+        def log_error(self, fmt, *args):
+            log.error("%s", (fmt % args).replace(explorer.token, "<token>"))
 
         def log_message(self, fmt, *args):
-            text = fmt % args
-            sys.stderr.write(f"{self.log_date_time_string()} {text.replace(explorer.token, '<token>')}\n")
+            log.info("%s", (fmt % args).replace(explorer.token, "<token>"))
 
         def _send(self, status, body, ctype):
             self.send_response(status)
