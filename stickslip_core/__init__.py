@@ -2,7 +2,7 @@
 
 Importing the package fixes two process-wide numba settings before numba is loaded:
 
-* the on-disk cache goes to a directory keyed by a hash of the kernel sources (``systems/``
+* the on-disk cache goes to a directory (under ``cache_root()``) keyed by a hash of the kernel sources (``systems/``
   and ``integrators/``; ``NUMBA_CACHE_DIR``), because numba re-validates a cached kernel
   against its own file only, not against the kernels it calls in other modules; an edit of
   any kernel therefore starts a fresh cache instead of running stale machine code;
@@ -24,10 +24,15 @@ def _source_hash():
     return h.hexdigest()[:16]
 
 
-if "NUMBA_CACHE_DIR" not in os.environ:
-    _base = os.environ.get("STICKSLIP_CACHE") or os.path.join(
+def cache_root():
+    """The directory of the package's on-disk caches (numba's, the plugin systems' generated
+    kernels): ``$STICKSLIP_CACHE``, else ``$XDG_CACHE_HOME/stickslip`` or ``~/.cache/stickslip``."""
+    return os.environ.get("STICKSLIP_CACHE") or os.path.join(
         os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache"), "stickslip")
-    os.environ["NUMBA_CACHE_DIR"] = os.path.join(_base, "numba-" + _source_hash())
+
+
+if "NUMBA_CACHE_DIR" not in os.environ:
+    os.environ["NUMBA_CACHE_DIR"] = os.path.join(cache_root(), "numba-" + _source_hash())
 if any(k in os.environ for k in ("PMI_RANK", "PMI_SIZE", "OMPI_COMM_WORLD_SIZE", "MPI_LOCALNRANKS", "SLURM_STEP_ID")):
     os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 

@@ -97,8 +97,9 @@ def starts_stiff(system, params, settings):
 def stiffness_ratio(system, params):
     """Contraction rate of a sticking mass, (2/pi) eps F_s / xi, over the slip time scale ~1.
 
-    Zero for systems without friction contacts."""
-    if system.n_contacts == 0 or "eps" not in params:
+    Zero for systems without friction contacts, or without the stick-slip model's names (a
+    plugin's, which then starts explicit)."""
+    if system.n_contacts == 0 or not {"eps", "xi1", "xi2", "beta"} <= params.keys():
         return 0.0
     return (2.0 / np.pi) * params["eps"] * max(1.0 / params["xi1"], params["beta"] / params["xi2"])
 

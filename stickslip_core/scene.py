@@ -615,13 +615,15 @@ class Scene:
 
 
 def content_key(scene, chunk):
-    """SHA-256 (first 20 hex digits) of the chunk's content: format and package version, system,
-    settings, needs, x0, and for every unit its points' full parameter vectors in computing order
+    """SHA-256 (first 20 hex digits) of the chunk's content: format and package version, system
+    (and a plugin's fingerprint), settings, needs, x0, and for every unit its points' full parameter vectors in computing order
     (and their initial states, where the scene sweeps states)."""
     h = hashlib.sha256()
     h.update(json.dumps({"format": CHUNK_FORMAT, "version": __version__, "system": scene.system.name,
                          "settings": scene.settings.to_dict(), "needs": scene.needs.to_list(),
                          "state_names": list(scene.system.state_names)}, sort_keys=True).encode())
+    if scene.system.fingerprint:        # a plugin's equations (built-in systems: the version says them)
+        h.update(scene.system.fingerprint.encode())
     h.update(np.ascontiguousarray(scene.x0, dtype="<f8").tobytes())
     for unit in chunk.units:
         h.update(np.int64(len(unit.points)).tobytes())

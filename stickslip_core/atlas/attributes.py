@@ -69,6 +69,9 @@ def provenance(scene, command):
         "x0": np.asarray(scene.x0, float),
         "state_names": " ".join(scene.system.state_names),
     }
+    if scene.system.plugin:       # a system from outside the package: which equations, and whose
+        attrs["system_fingerprint"] = scene.system.fingerprint
+        attrs["system_reference"] = scene.system.reference
     if scene.mode == "follow":
         attrs["follow_axis"] = scene.follow_axis
         attrs["follow_directions"] = " ".join(scene.directions)

@@ -28,7 +28,8 @@ extended Jacobian), filtered (error estimate filtered, Shampine 1980), increment
 ``RosenbrockTableau.increments``)."""
 
 Problem = namedtuple("Problem", "sid p cfg icfg explicit stiff")
-Problem.__doc__ = """What one call integrates: system id (``systems.kernels``), parameter vector,
+Problem.__doc__ = """What one call integrates: system id (``systems.kernels``: a built-in system's
+number, or a plugin's C kernel address, valid in this process only), parameter vector,
 float and integer settings (``layout``), and the schemes of the two families a run may use
 (the same scheme twice unless icfg[SWITCHING] is set; DP5 for the exact model)."""
 
@@ -57,8 +58,9 @@ def scheme(t, q):
 def problem(sid, p, cfg, icfg, explicit, stiff=None):
     """The ``Problem`` record; ``stiff`` defaults to ``explicit`` (a run with one method). An
     unknown system id is an error here, before any kernel runs."""
-    if int(sid) not in kernels.IDS:
-        raise InputError("system", f"no system has id {sid}", ", ".join(str(i) for i in kernels.IDS))
+    if int(sid) not in kernels.IDS and int(sid) not in kernels.PLUGIN_IDS:
+        raise InputError("system", f"no system has id {sid}", ", ".join(str(i) for i in kernels.IDS)
+                         + " or the id a plugin system was given in this process (systems.plugins)")
     if len(cfg) != L.N_CFG or len(icfg) != L.N_ICFG:
         raise ValueError(f"cfg and icfg must have {L.N_CFG} and {L.N_ICFG} slots (integrators.layout)")
     return Problem(int(sid), np.ascontiguousarray(p, dtype=np.float64), cfg, icfg, explicit,

@@ -4,13 +4,24 @@ directional derivative.
 The integrators receive the id as a plain integer and call ``rhs(sid, ...)``: a jitted
 function passed as an argument, or a jitclass, would make numba miss its on-disk cache in
 every new process, so the selection is a branch on a compile-time table instead.
-Adding a system means adding one branch to each of rhs, jac and hess_vec here (and to
-rhs_jac or hessian where the system has a cheaper way than the generic one) and one registry
-entry, and its id in ``IDS``. ``integrators.records.problem`` refuses an id not in ``IDS``
-(``systems.get_system`` refuses unknown names before that); a kernel reached with one anyway
-gives a NaN field, which every integrator stops on (status nonfinite).
+
+Built-in systems have small ids (``IDS``), one branch each. A system added from outside the
+package (``systems.plugins``) is compiled into one C function of the fixed signature
+``PLUGIN_SIGNATURE`` (a numba ``cfunc``), and its id *is* that function's address, at least
+``PLUGIN_MIN_ID`` (no code lives in the first pages of an address space): the last branch of
+each kernel calls through the address (``_call_plugin``, an ``inttoptr`` and a call), so the
+driver is compiled once for every system and stays in the on-disk cache, and a plugin costs one
+indirect call per evaluation. Addresses belong to one process: ``plugins`` hands them out when a
+system is first used there (``PLUGIN_IDS``) and nothing stores them.
+
+``integrators.records.problem`` refuses an id that is neither in ``IDS`` nor in ``PLUGIN_IDS``
+(``systems.get_system`` refuses unknown names before that); a kernel reached with another small
+id anyway gives a NaN field, which every integrator stops on (status nonfinite).
 """
 import numba as nb
+from llvmlite import ir
+from numba import types
+from numba.extending import intrinsic
 
 from . import bautin, bistable, harmonic, hyperrossler, lorenz, lure, stickslip, torus
 
@@ -20,6 +31,33 @@ HARMONIC = 4  # 3 is the exact stick-slip model, which has its own kernel
 LURE, BAUTIN, BISTABLE, TORUS = 5, 6, 7, 8
 IDS = (STICKSLIP, LORENZ, HYPERROSSLER, STICKSLIP_EXACT, HARMONIC, LURE, BAUTIN, BISTABLE, TORUS)
 NAN = float("nan")
+
+# A plugin's C kernel: int64 kernel(int64 op, double *x, double *p, double *a, double *b,
+# double *out), op one of the codes below; arrays are C-contiguous, J row-major n x n.
+PLUGIN_SIGNATURE = types.int64(types.int64, *([types.CPointer(types.float64)] * 5))
+OP_RHS = 0        # out = f(x)
+OP_JAC = 1        # out = J(x)
+OP_RHS_JAC = 2    # a = f(x), out = J(x), bitwise the values of OP_RHS and OP_JAC
+OP_HESS_VEC = 3   # out = (d/dx [J(x) a]) b
+OP_CONTACTS = 4   # out = the slip velocities of the friction contacts; returns their number
+PLUGIN_MIN_ID = 1 << 16
+PLUGIN_IDS = set()  # the addresses handed out in this process (systems.plugins)
+
+
+@intrinsic
+def _call_plugin(typingctx, sid, op, x, p, a, b, out):
+    """The C kernel at address ``sid`` called with op and the arrays' data pointers."""
+    sig = types.int64(types.int64, types.int64, x, p, a, b, out)
+
+    def codegen(context, builder, signature, args):
+        double_p = ir.DoubleType().as_pointer()
+        ptrs = [builder.bitcast(context.make_array(ty)(context, builder, val).data, double_p)
+                for ty, val in zip(signature.args[2:], args[2:])]
+        fnty = ir.FunctionType(ir.IntType(64), [ir.IntType(64)] + [double_p] * 5)
+        fn = builder.inttoptr(args[0], fnty.as_pointer())
+        return builder.call(fn, [args[1], *ptrs])
+
+    return sig, codegen
 
 
 @nb.njit(cache=True, _nrt=False)
@@ -41,6 +79,8 @@ def rhs(sid, x, p, out):
         bistable.rhs(x, p, out)
     elif sid == TORUS:
         torus.rhs(x, p, out)
+    elif sid >= PLUGIN_MIN_ID:
+        _call_plugin(sid, OP_RHS, x, p, x, x, out)
     else:                       # no such system: a non-finite field stops the integration
         out[:] = NAN
 
@@ -64,6 +104,8 @@ def jac(sid, x, p, J):
         bistable.jac(x, p, J)
     elif sid == TORUS:
         torus.jac(x, p, J)
+    elif sid >= PLUGIN_MIN_ID:
+        _call_plugin(sid, OP_JAC, x, p, x, x, J)
     else:                       # no such system: a non-finite field stops the integration
         J[:, :] = NAN
 
@@ -71,9 +113,12 @@ def jac(sid, x, p, J):
 @nb.njit(cache=True, _nrt=False)
 def rhs_jac(sid, x, p, out, J):
     """out[:] = f(x; p) and J = df/dx in one call: a system that shares work between the two
-    (the stick-slip model's arctangents) has its own ``rhs_jac``; the others are rhs, then jac."""
+    (the stick-slip model's arctangents, a plugin's common subexpressions) has its own
+    ``rhs_jac``; the others are rhs, then jac."""
     if sid == STICKSLIP:
         stickslip.rhs_jac(x, p, out, J)
+    elif sid >= PLUGIN_MIN_ID:
+        _call_plugin(sid, OP_RHS_JAC, x, p, out, x, J)
     else:
         rhs(sid, x, p, out)
         jac(sid, x, p, J)
@@ -99,6 +144,8 @@ def hess_vec(sid, x, p, v, u, out):
         bistable.hess_vec(x, p, v, u, out)
     elif sid == TORUS:
         torus.hess_vec(x, p, v, u, out)
+    elif sid >= PLUGIN_MIN_ID:
+        _call_plugin(sid, OP_HESS_VEC, x, p, v, u, out)
     else:                       # no such system: a non-finite field stops the integration
         out[:] = NAN
 
@@ -134,4 +181,6 @@ def slip_velocities(sid, x, p, out):
     if sid == STICKSLIP:
         stickslip.slip_velocities(x, p, out)
         return stickslip.N_CONTACTS
+    if sid >= PLUGIN_MIN_ID:
+        return _call_plugin(sid, OP_CONTACTS, x, p, x, x, out)
     return 0
