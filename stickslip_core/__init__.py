@@ -2,8 +2,8 @@
 
 Importing the package fixes two process-wide numba settings before numba is loaded:
 
-* the on-disk cache goes to a directory (under ``cache_root()``) keyed by a hash of the kernel sources (``systems/``
-  and ``integrators/``; ``NUMBA_CACHE_DIR``), because numba re-validates a cached kernel
+* the on-disk cache goes to a directory under ``cache_root()`` keyed by a hash of the kernel
+  sources (``systems/`` and ``integrators/``; ``NUMBA_CACHE_DIR``), because numba re-validates a cached kernel
   against its own file only, not against the kernels it calls in other modules; an edit of
   any kernel therefore starts a fresh cache instead of running stale machine code;
 * under an MPI launcher one numba thread per rank, so ranks do not oversubscribe cores.

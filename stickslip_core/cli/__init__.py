@@ -18,7 +18,7 @@ EXIT_CODES = ("exit codes: 0 done; 1 a machine error (a full disk, a read-only d
               "well: its status is not ok (escaped, max_steps, step_underflow, nonfinite, max_wall, error) "
               "or its regime is failed, and the output says which; 130 interrupted.")
 
-SUBCOMMANDS = ("point", "sweep", "merge", "render", "info", "compare", "continue", "basins", "bench")
+SUBCOMMANDS = ("point", "sweep", "merge", "render", "info", "compare", "continue", "basins", "bench", "systems")
 
 
 class Parser(argparse.ArgumentParser):

@@ -12,7 +12,6 @@ directory above the package (a checkout or an editable install), or in the tree 
 so ``--help`` lists every subcommand; running one without the tree is a one-line error.
 """
 import argparse
-import importlib.util
 import inspect
 import os
 import sys
@@ -20,6 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import InputError
+from ..importing import import_file
 
 
 @dataclass(frozen=True)
@@ -139,15 +139,4 @@ def load(path):
     d = str(Path(path).parent)
     if d not in sys.path:
         sys.path.insert(0, d)
-    name = f"stickslip_bench_{Path(path).stem}"
-    if name in sys.modules:
-        return sys.modules[name]
-    spec = importlib.util.spec_from_file_location(name, path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[name] = module
-    try:
-        spec.loader.exec_module(module)
-    except BaseException:
-        del sys.modules[name]           # not a half-imported module for the next caller
-        raise
-    return module
+    return import_file(f"stickslip_bench_{Path(path).stem}", path)

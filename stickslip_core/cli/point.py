@@ -48,7 +48,8 @@ def add_parser(sub):
     p = sub.add_parser("point", help="one parameter point: exponents, regime, Poincare set (JSON, plots)",
                        description="Integrate one parameter point and report exponents, regime, period, "
                                    "Poincare points and stick fractions.", epilog=_SYSTEMS, formatter_class=_Help)
-    p.add_argument("--system", default="stickslip", help="system name, one of those listed below")
+    p.add_argument("--system", default="stickslip", help="system name, one of those listed below, an installed plugin's (stickslip systems) "
+                                                      "or a plugin's package.module:ATTRIBUTE (docs/systems.md)")
     p.add_argument("-p", "--param", action="append", default=[], metavar="NAME=VALUE",
                    help="parameter value (repeatable); the others take the system's defaults (below)")
     p.add_argument("--x0", help="initial state, comma-separated (default: the system's, below)")

@@ -39,7 +39,8 @@ properties:
   system:
     description: >-
       System name from the registry (stickslip_core.systems.REGISTRY: stickslip, lorenz,
-      hyperrossler, ...); checked in Python.
+      hyperrossler, ...), an installed plugin's entry point name, or a plugin's module path
+      package.module:ATTRIBUTE (docs/systems.md; `stickslip systems` lists them); checked in Python.
     type: string
     default: stickslip
   params:

@@ -19,18 +19,17 @@ driver, which only calls through the address, is compiled once for all systems
 import hashlib
 import importlib
 import importlib.metadata
-import importlib.util
 import inspect
 import json
 import os
 import re
-import sys
 import tempfile
 from dataclasses import replace
 from pathlib import Path
 
 from .. import cache_root
 from ..errors import InputError
+from ..importing import import_file
 from . import kernels
 from .description import System
 
@@ -117,17 +116,7 @@ class Kernel:
                 with os.fdopen(fd, "w") as f:
                     f.write(self._make_source())
                 os.replace(tmp, path)
-            name = path.stem
-            mod = sys.modules.get(name)
-            if mod is None:
-                spec = importlib.util.spec_from_file_location(name, path)
-                mod = importlib.util.module_from_spec(spec)
-                sys.modules[name] = mod
-                try:
-                    spec.loader.exec_module(mod)
-                except BaseException:
-                    del sys.modules[name]
-                    raise
+            mod = import_file(path.stem, path)
             kernels.PLUGIN_IDS.add(int(mod.kernel.address))
             self._module = mod
         return self._module
