@@ -129,6 +129,22 @@ def test_the_generated_second_derivatives_are_the_jacobians_derivative():
         assert np.allclose(out, out2, rtol=1e-12, atol=1e-12 * np.abs(out).max())
 
 
+def test_the_generated_hessian_tensor_is_the_probed_one():
+    """The tensor the symbolic plugin writes in one call equals hess_vec on pairs of unit vectors
+    (what kernels.hessian does for a system without one), entry by entry."""
+    system = get_system(REF)
+    p = system.param_vector(system.params(PARAMS))
+    T, u, v, out = np.full((6, 4, 4), np.nan), np.zeros(4), np.zeros(4), np.empty(4)
+    for x in _states(np.random.default_rng(7), k=10):
+        kernels.hessian(system.sid, x, p, T, u, v, out)
+        for j in range(4):
+            for k in range(4):
+                e_j, e_k = np.eye(4)[j], np.eye(4)[k]
+                kernels.hess_vec(system.sid, x, p, e_j, e_k, out)
+                assert np.allclose(T[:4, j, k], out, rtol=1e-12, atol=1e-12 * max(1.0, np.abs(out).max()))
+        assert np.isnan(T[4:]).all()          # only the first n slabs are written
+
+
 def test_the_fused_evaluation_is_rhs_and_jac_bitwise():
     system = get_system(REF)
     p = system.param_vector(system.params(PARAMS))
@@ -241,6 +257,17 @@ def test_an_installed_entry_point_is_found_by_name(tmp_path, monkeypatch):
     system = get_system("stribeck_demo")
     assert system.name == "stribeck_demo" and system.state_names == ("y1", "y1dot", "y2", "y2dot")
     assert system.fingerprint == get_system(REF).fingerprint
+
+
+def test_a_pickled_plugin_carries_its_source_and_no_address():
+    """A System crosses processes by name; pickled anyway, its kernel brings the generated source
+    and compiles (or loads) on first use there, never reusing this process's address."""
+    import pickle
+    system = get_system(REF)
+    system.sid
+    copy = pickle.loads(pickle.dumps(system))
+    assert copy.kernel._module is None and copy.kernel.source == system.kernel.source
+    assert copy.sid == system.sid           # the same process: the same module, loaded once
 
 
 def _env(**extra):

@@ -1,5 +1,5 @@
 # A small atlas of the Stribeck plugin system through the workflow: the bifurcation diagram over
-# xi2 and a period map, 12 points at eps = 100, about a minute on 2 cores. From the repository root:
+# xi2 and a period map, 12 points at eps = 100. From the repository root:
 #
 #   export PYTHONPATH=$PWD/examples/stribeck PATH=$PWD/.venv/bin:$PATH
 #   snakemake --cores 2 --configfile examples/stribeck/config.yaml

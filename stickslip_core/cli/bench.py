@@ -48,6 +48,8 @@ SCRIPTS = {
                      "fault injection, many trials each; --write-docs writes docs/reliability.md"),
     "paper": Script("reproduce/paper.py",
                     "the paper's point figures recomputed: figures and docs/paper.md (--out docs)"),
+    "plugins": Script("benchmarks/plugins.py",
+                      "what a plugin system costs against the same model built in (kernels by hand, from SymPy)"),
     "point": Script("benchmarks/point.py",
                     "speed of one point against its error: kernels, time per point, SciPy at matched error, "
                     "start-up"),

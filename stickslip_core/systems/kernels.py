@@ -40,6 +40,7 @@ OP_JAC = 1        # out = J(x)
 OP_RHS_JAC = 2    # a = f(x), out = J(x), bitwise the values of OP_RHS and OP_JAC
 OP_HESS_VEC = 3   # out = (d/dx [J(x) a]) b
 OP_CONTACTS = 4   # out = the slip velocities of the friction contacts; returns their number
+OP_HESSIAN = 5    # out = the tensor d2f_i/dx_j dx_k (n x n x n); returns 0 if the plugin has none
 PLUGIN_MIN_ID = 1 << 16
 PLUGIN_IDS = set()  # the addresses handed out in this process (systems.plugins)
 
@@ -153,11 +154,14 @@ def hess_vec(sid, x, p, v, u, out):
 @nb.njit(cache=True, _nrt=False)
 def hessian(sid, x, p, T, u, v, out):
     """T[i, j, k] = d2 f_i / dx_j dx_k at x, for i, j, k < n = T.shape[1] (T may have more
-    slabs: only the first n are written). The stick-slip model writes its four nonzero second
-    derivatives directly; any other system is probed with hess_vec on pairs of unit vectors,
-    n (n + 1) / 2 calls (the derivatives are symmetric in j, k); u, v, out are n-vector scratch."""
+    slabs: only the first n are written). The stick-slip model and the plugins generated from
+    SymPy write the tensor directly; any other system is probed with hess_vec on pairs of unit
+    vectors, n (n + 1) / 2 calls (the derivatives are symmetric in j, k); u, v, out are n-vector
+    scratch."""
     if sid == STICKSLIP:
         stickslip.hessian(x, p, T)
+        return
+    if sid >= PLUGIN_MIN_ID and _call_plugin(sid, OP_HESSIAN, x, p, x, x, T) != 0:
         return
     n = T.shape[1]
     for r in range(n):

@@ -34,7 +34,7 @@ from . import kernels
 from .description import System
 
 ENTRY_POINT_GROUP = "stickslip.systems"
-CODEGEN_VERSION = "1"          # part of every key: a change of the generated code starts new files
+CODEGEN_VERSION = "2"          # part of every key: a change of the generated code starts new files
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 _REFERENCE = re.compile(r"^[A-Za-z_][\w]*(\.[A-Za-z_]\w*)*:[A-Za-z_]\w*$")
 _LOADED = {}                   # reference -> System, once per process
@@ -44,7 +44,7 @@ MAX_CONTACTS = 2               # integrators.layout.MAX_CONTACTS: the stick-time
 # system's sizes and calls the module's rhs, jac, rhs_jac, hess_vec and slip_velocities.
 _CFUNC = '''
 
-N, NP, NC = {n}, {n_params}, {n_contacts}
+N, NP, NC, HAS_HESSIAN = {n}, {n_params}, {n_contacts}, {has_hessian}
 
 
 @nb.cfunc(PLUGIN_SIGNATURE, cache=True, error_model="numpy")
@@ -63,6 +63,10 @@ def kernel(op, x, p, a, b, out):
         if NC > 0:
             slip_velocities(xv, pv, carray(out, (NC,)))
         return NC
+    elif op == OP_HESSIAN:
+        if HAS_HESSIAN:
+            hessian(xv, pv, carray(out, (N, N, N)))
+            return 1
     return 0
 '''
 HEADER = '''"""{title}
@@ -74,8 +78,8 @@ import math  # noqa: F401
 import numba as nb
 from numba import carray
 
-from stickslip_core.systems.kernels import (OP_CONTACTS, OP_HESS_VEC, OP_JAC, OP_RHS, OP_RHS_JAC,
-                                            PLUGIN_SIGNATURE)
+from stickslip_core.systems.kernels import (OP_CONTACTS, OP_HESS_VEC, OP_HESSIAN, OP_JAC, OP_RHS,
+                                            OP_RHS_JAC, PLUGIN_SIGNATURE)
 '''
 
 
@@ -93,15 +97,17 @@ class Kernel:
     def __init__(self, key, make_source):
         self.key = key
         self._make_source = make_source
+        self._source = None
         self._module = None
 
     def __getstate__(self):
-        source = self.source
-        return {"key": self.key, "_make_source": lambda: source, "_module": None}
+        return {"key": self.key, "_make_source": None, "_source": self.source, "_module": None}
 
     @property
     def source(self):
-        return self.path.read_text() if self.path.exists() else self._make_source()
+        if self._source is None:
+            self._source = self.path.read_text() if self.path.exists() else self._make_source()
+        return self._source
 
     @property
     def path(self):
@@ -114,7 +120,7 @@ class Kernel:
                 path.parent.mkdir(parents=True, exist_ok=True)
                 fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".", suffix=".tmp")
                 with os.fdopen(fd, "w") as f:
-                    f.write(self._make_source())
+                    f.write(self.source)
                 os.replace(tmp, path)
             mod = import_file(path.stem, path)
             kernels.PLUGIN_IDS.add(int(mod.kernel.address))
@@ -125,23 +131,32 @@ class Kernel:
         return int(self.module().kernel.address)
 
 
-def module_source(title, generator, key, body, n, n_params, n_contacts):
-    """The generated module: header, the kernels' Python ``body``, the C entry point."""
+def module_source(title, generator, key, body, n, n_params, n_contacts, has_hessian):
+    """The generated module: header, the kernels' Python ``body`` (rhs, jac, rhs_jac, hess_vec,
+    slip_velocities, and hessian where ``has_hessian``), the C entry point."""
     return (HEADER.format(title=title, generator=generator, key=key) + body
-            + _CFUNC.format(n=n, n_params=n_params, n_contacts=n_contacts))
+            + _CFUNC.format(n=n, n_params=n_params, n_contacts=n_contacts, has_hessian=bool(has_hessian)))
 
 
 def compiled_system(name, states, params, *, rhs, jac, hess_vec, defaults, x0, section, slip_velocities=None,
-                    n_contacts=0, summary="", equations="", reference="", positive=(), nonnegative=(), bounds=None):
+                    n_contacts=0, rhs_jac=None, hessian=None, summary="", equations="", reference="", positive=(),
+                    nonnegative=(), bounds=None):
     """A system from hand-written numba kernels: ``rhs(x, p, out)``, ``jac(x, p, J)``,
     ``hess_vec(x, p, v, u, out)`` (out_i = sum_jk d2f_i/dx_j dx_k v_j u_k) and, for systems with
-    friction contacts, ``slip_velocities(x, p, out)``, each an ``@numba.njit`` function at the top
-    level of an importable module, with p indexed in the order of ``params``. The generated C
-    entry point imports them; its key hashes their module's source, so an edit of the module
-    compiles it anew (numba checks a cached function against its own file only)."""
+    friction contacts, ``slip_velocities(x, p, out)``; optionally a fused ``rhs_jac(x, p, out, J)``
+    (bitwise rhs and jac) and the full tensor ``hessian(x, p, T)`` (T[i, j, k] = d2f_i/dx_j dx_k,
+    every entry written), where they are cheaper than rhs then jac and n (n + 1) / 2 hess_vec
+    probes. Each is an ``@numba.njit`` function at the top level of an importable module, with p
+    indexed in the order of ``params``. The generated C entry point imports them; its key hashes
+    their module's source, so an edit of the module compiles it anew (numba checks a cached
+    function against its own file only)."""
     funcs = {"rhs": rhs, "jac": jac, "hess_vec": hess_vec}
     if n_contacts:
         funcs["slip_velocities"] = slip_velocities
+    if rhs_jac is not None:
+        funcs["rhs_jac"] = rhs_jac
+    if hessian is not None:
+        funcs["hessian"] = hessian
     imports, sources = [], []
     for role, fn in funcs.items():
         py = getattr(fn, "py_func", None)
@@ -157,8 +172,9 @@ def compiled_system(name, states, params, *, rhs, jac, hess_vec, defaults, x0, s
         sources.append(hashlib.sha256(Path(path).read_bytes()).hexdigest())
     desc = describe(name, states, params, defaults, x0, section, positive, nonnegative, bounds, n_contacts)
     fingerprint = key_of("compiled", list(desc["states"]), list(desc["params"]), imports, sources, n_contacts)
-    body = "\n" + "\n".join(imports) + '''
-
+    body = "\n" + "\n".join(imports) + "\n"
+    if rhs_jac is None:
+        body += '''
 
 @nb.njit(cache=True, error_model="numpy")
 def rhs_jac(x, p, out, J):
@@ -167,8 +183,10 @@ def rhs_jac(x, p, out, J):
 '''
     if not n_contacts:
         body += "\n\ndef slip_velocities(x, p, out):\n    pass\n"
+    if hessian is None:
+        body += "\n\ndef hessian(x, p, T):\n    pass\n"
     source = module_source(f"C kernel of the hand-written system {name}.", "plugins.compiled_system", fingerprint,
-                           body, len(desc["states"]), len(desc["params"]), n_contacts)
+                           body, len(desc["states"]), len(desc["params"]), n_contacts, hessian is not None)
     return make_system(desc, Kernel(fingerprint, lambda: source), summary, equations, reference, fingerprint)
 
 

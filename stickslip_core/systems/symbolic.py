@@ -3,11 +3,13 @@ numba kernels (``symbolic_system``).
 
 The right-hand side f(x; p) is differentiated symbolically (Meurer et al. 2017, SymPy, PeerJ
 Comput. Sci. 3:e103): J = df/dx, and the directional second derivative that the variational
-equations' stiff solver and the Hessian need, out_i = sum_jk d2f_i/dx_j dx_k v_j u_k. All three
-are printed as straight-line Python with common subexpressions taken out once (``sympy.cse``)
-and compiled by numba (``systems.plugins``). f and J share one elimination, and ``rhs``, ``jac``
-and ``rhs_jac`` each evaluate the same statements (those their outputs need), so the fused call
-is bitwise the two apart, as the integrators assume.
+equations' stiff solver and the Hessian need, out_i = sum_jk d2f_i/dx_j dx_k v_j u_k, and the
+full tensor d2f_i/dx_j dx_k (one call instead of n (n + 1) / 2 probes, the Rosenbrock step's
+exact extended Jacobian, ``kernels.hessian``). All are printed as straight-line Python with
+common subexpressions taken out once (``sympy.cse``) and compiled by numba
+(``systems.plugins``). f and J share one elimination, and ``rhs``, ``jac`` and ``rhs_jac`` each
+evaluate the same statements (those their outputs need), so the fused call is bitwise the two
+apart, as the integrators assume.
 
 Symbols are made real before differentiating, so that |w| differentiates to sgn(w); where a kink
 |w| meets a factor that vanishes there (arctan(eps w) |w|), the DiracDelta of the second
@@ -79,14 +81,12 @@ def _function(signature, temps, targets, printer):
 
 
 def generate(states, params, rhs, contacts=()):
-    """The kernels' source (rhs, jac, rhs_jac, hess_vec, slip_velocities) of f = ``rhs`` in the
+    """The kernels' source (rhs, jac, rhs_jac, hess_vec, slip_velocities, hessian) of f = ``rhs`` in the
     real symbols ``states`` and ``params``, and the symbolic Jacobian (a SymPy Matrix)."""
     n = len(states)
     f = sp.Matrix(rhs)
     J = f.jacobian(states)
     v, u = _real(f"_v{j}" for j in range(n)), _real(f"_u{j}" for j in range(n))
-    hv = [sp.Add(*[sp.diff(J[i, j], states[k]).replace(sp.DiracDelta, lambda *a: sp.S.Zero) * v[j] * u[k]
-                   for j in range(n) for k in range(n)]) for i in range(n)]
     names = {s: f"x[{i}]" for i, s in enumerate(states)}
     names.update({s: f"p[{i}]" for i, s in enumerate(params)})
     names.update({s: f"v[{i}]" for i, s in enumerate(v)})
@@ -97,7 +97,12 @@ def generate(states, params, rhs, contacts=()):
     temps, reduced = sp.cse([e for _, e in f_t + J_t], symbols=sp.numbered_symbols("_t", real=True))
     f_r = [(lhs, e) for (lhs, _), e in zip(f_t, reduced[:n])]
     J_r = [(lhs, e) for (lhs, _), e in zip(J_t, reduced[n:])]
+    H = [[[sp.diff(J[i, j], states[k]).replace(sp.DiracDelta, lambda *a: sp.S.Zero) for k in range(n)]
+          for j in range(n)] for i in range(n)]
+    hv = [sp.Add(*[H[i][j][k] * v[j] * u[k] for j in range(n) for k in range(n)]) for i in range(n)]
     h_temps, h_red = sp.cse(hv, symbols=sp.numbered_symbols("_h", real=True))
+    T_t = [(f"T[{i}, {j}, {k}]", H[i][j][k]) for i in range(n) for j in range(n) for k in range(n)]
+    T_temps, T_red = sp.cse([e for _, e in T_t], symbols=sp.numbered_symbols("_s", real=True))
     c_temps, c_red = sp.cse(list(contacts), symbols=sp.numbered_symbols("_c", real=True))
     body = "".join([
         _function("rhs(x, p, out)", temps, f_r, printer),
@@ -105,6 +110,7 @@ def generate(states, params, rhs, contacts=()):
         _function("rhs_jac(x, p, out, J)", temps, f_r + J_r, printer),
         _function("hess_vec(x, p, v, u, out)", h_temps, [(f"out[{i}]", e) for i, e in enumerate(h_red)], printer),
         _function("slip_velocities(x, p, out)", c_temps, [(f"out[{i}]", e) for i, e in enumerate(c_red)], printer),
+        _function("hessian(x, p, T)", T_temps, [(lhs, e) for (lhs, _), e in zip(T_t, T_red)], printer),
     ])
     for fn in ("sign", "DiracDelta", "Heaviside"):
         if f"{fn}(" in body.replace("math.copysign(", ""):
@@ -133,7 +139,7 @@ def symbolic_system(name, states, params, rhs, *, defaults, x0, section, contact
     def make_source():       # differentiated and printed only where the cache has no module of this key
         body, _ = generate(xs, ps, f, c)
         return module_source(f"Kernels of the symbolic system {name}: f, J = df/dx, d2f/dx2 (v, u).",
-                             "symbolic.symbolic_system", fingerprint, body, len(xs), len(ps), len(c))
+                             "symbolic.symbolic_system", fingerprint, body, len(xs), len(ps), len(c), True)
     equations = "\n".join(f"d{s}/dt = {sp.sstr(e)}" for s, e in zip(desc["states"], f))
     if c:
         equations += "\ncontacts (slip velocities): " + ", ".join(sp.sstr(e) for e in c)
