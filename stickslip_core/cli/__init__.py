@@ -28,7 +28,7 @@ LOG_FORMAT = "%(asctime)s %(levelname)s %(name)s: %(message)s"
 LOG_DATE = "%Y-%m-%dT%H:%M:%S"
 VERBOSITY = ("-v/--verbose and -q/--quiet go before or after the subcommand: default INFO (progress, "
              "compiling, warnings), -v DEBUG, -q errors only; all of it on stderr, results on stdout.")
-SUBCOMMANDS = ("point", "sweep", "merge", "render", "info", "compare", "continue", "basins", "explore", "bench")
+SUBCOMMANDS = ("point", "sweep", "merge", "render", "info", "compare", "continue", "basins", "explore", "systems", "bench")
 
 
 class Parser(argparse.ArgumentParser):
