@@ -24,6 +24,7 @@ import numpy as np
 import sympy as sp
 
 import stickslip_core  # noqa: F401  first: numba's cache directory
+from stickslip_core.formatting import plain_text
 from stickslip_core.lyapunov import exponents_from_run
 from stickslip_core.orbit import run_orbit
 from stickslip_core.settings import Settings
@@ -84,7 +85,7 @@ def _run(system, params, x0, settings):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(description=plain_text(__doc__.split("\n\n")[0]))
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--scale", type=float, default=1.0, help="multiply each case's averaging time")
     args = ap.parse_args(argv)
