@@ -1,6 +1,5 @@
 """``stickslip point``: one parameter point, as JSON and plots."""
 import argparse
-import json
 import logging
 import textwrap
 
@@ -124,17 +123,16 @@ def from_atlas(args):
 
 
 def _report_recomputed(view, index, branch, result, x0):
-    """One line on stderr: the recomputed cell against the stored one."""
+    """One log line: the recomputed cell against the stored one."""
     record = view.catalogue.record(result, x0, result.wall_s)
     diffs = view.compare_record(index, branch, record)
     cell = ", ".join(f"{d}={float(view.ds[d].values[i]):.10g}" for d, i in zip(view.swept, index))
     if diffs:
         text = "; ".join(f"{d['name']}: stored {d['stored']}, recomputed {d['recomputed']}" for d in diffs)
-        print(f"stickslip point: the cell {cell} of {view.path.name} recomputed DIFFERS from the stored "
-              f"result: {text}", file=sys.stderr)
+        log.warning("the cell %s of %s recomputed DIFFERS from the stored result: %s", cell, view.path.name, text)
     else:
-        print(f"stickslip point: the cell {cell} of {view.path.name} recomputed: bitwise the stored result "
-              "(every variable but the wall time)", file=sys.stderr)
+        log.info("the cell %s of %s recomputed: bitwise the stored result (every variable but the wall time)",
+                 cell, view.path.name)
 
 
 def run(args):
