@@ -70,6 +70,9 @@ def _construct_mapping(loader, node, deep=False):
     seen = set()
     for key_node, _ in node.value:
         key = loader.construct_object(key_node, deep=deep)
+        if not isinstance(key, (str, int, float, bool, type(None))):      # {{}}: a mapping as a key
+            raise yaml.constructor.ConstructorError(None, None, f"a {type(key).__name__} as a key",
+                                                    key_node.start_mark)
         if key in seen:
             raise InputError(str(key), f"duplicate key ({_where(key_node.start_mark)})", "each key once")
         seen.add(key)

@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from hypothesis import HealthCheck, given, settings, strategies as st
+from hypothesis import HealthCheck, example, given, settings, strategies as st
 
 from stickslip_core.errors import InputError
 from stickslip_core.scene import MAX_AXIS_POINTS, MAX_GRID_POINTS, Scene, example_scene_path, yaml_load
@@ -129,6 +129,8 @@ def test_mutated_scenes_are_refused_by_field_or_valid(doc):
 
 @settings(FUZZ, max_examples=100)
 @given(st.one_of(st.text(max_size=200), st.binary(max_size=200).map(lambda b: b.decode("latin-1"))))
+@example("{{}}")                    # a mapping as a key (found by this test once)
+@example("? [1, 2]\n: 3")            # a sequence as a key
 def test_arbitrary_text_is_a_scene_or_one_clear_error(text):
     try:
         doc = yaml_load(text)

@@ -89,6 +89,9 @@ def configure_logging(verbose=0, quiet=False, stream=None):
         logger.handlers[:] = [handler]
         logger.setLevel(level)
         logger.propagate = False
+    for name, logger in list(logging.Logger.manager.loggerDict.items()):
+        if name.startswith("stickslip_core.") and isinstance(logger, logging.Logger):
+            logger.setLevel(logging.NOTSET)     # a command's own quieting (sweep's points) ends with it
     warnings.showwarning = _log_warning
     return level
 
