@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
+from harness.derivatives import fd_jacobian
 from stickslip_core.errors import InputError
 from stickslip_core.lyapunov import lyapunov_spectrum
 from stickslip_core.settings import Settings
@@ -72,21 +73,6 @@ def test_the_stribeck_trajectory_agrees_with_an_independent_scipy_integration():
     assert sticks.any() and not sticks.all()        # the window holds both stick and slip
 
 
-def _fd_jacobian(system, x, p, h=1e-6):
-    n = system.dim
-    Jfd = np.empty((n, n))
-    fp, fm = np.empty(n), np.empty(n)
-    for j in range(n):
-        step = h * max(1.0, abs(x[j]))
-        xp, xm = x.copy(), x.copy()
-        xp[j] += step
-        xm[j] -= step
-        kernels.rhs(system.sid, xp, p, fp)
-        kernels.rhs(system.sid, xm, p, fm)
-        Jfd[:, j] = (fp - fm) / (2 * step)
-    return Jfd
-
-
 def _states(rng, k=25):
     """States on both sides of the belt velocity, away from the kink w = 0 by more than 1e-3."""
     out = []
@@ -107,7 +93,7 @@ def test_the_generated_jacobian_equals_sympys_and_finite_differences():
         kernels.jac(system.sid, x, p, J)
         Js = np.array(Jsym(x, p), dtype=float)
         assert np.allclose(J, Js, rtol=1e-13, atol=1e-13 * np.abs(Js).max())
-        Jfd = _fd_jacobian(system, x, p)
+        Jfd = fd_jacobian(system, x, p)
         assert np.max(np.abs(J - Jfd)) <= 1e-6 * max(1.0, np.abs(J).max())
 
 

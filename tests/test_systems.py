@@ -2,6 +2,7 @@
 import numpy as np
 import pytest
 
+from harness.derivatives import fd_jacobian
 from stickslip_core.errors import InputError
 from stickslip_core.systems import REGISTRY, get_system, kernels
 
@@ -31,18 +32,9 @@ def test_jacobian_matches_central_differences(name):
     p = system.param_vector(params)
     n = system.dim
     J = np.zeros((n, n))
-    fp, fm = np.empty(n), np.empty(n)
     for x in _random_states(system, rng):
         kernels.jac(system.sid, x, p, J)
-        Jfd = np.empty((n, n))
-        for j in range(n):
-            h = 1e-6 * max(1.0, abs(x[j]))
-            xp, xm = x.copy(), x.copy()
-            xp[j] += h
-            xm[j] -= h
-            kernels.rhs(system.sid, xp, p, fp)
-            kernels.rhs(system.sid, xm, p, fm)
-            Jfd[:, j] = (fp - fm) / (2 * h)
+        Jfd = fd_jacobian(system, x, p)
         err = np.max(np.abs(J - Jfd)) / max(1.0, np.max(np.abs(J)))
         assert err < 1e-6, (name, x, err)
 
