@@ -877,7 +877,8 @@ def _grid(da, swept, branch):
     return np.asarray(da.values, float)
 
 
-def _lambda1(ds):
+def lambda1(ds):
+    """The largest Lyapunov exponent of an atlas: ``lambda_max``, else the spectrum's first."""
     if "lambda_max" in ds:
         return ds["lambda_max"]
     if "spectrum" in ds:
@@ -930,7 +931,7 @@ def _chaotic_cells(ds, swept, branch):
 def make_chaos_map(ds):
     import matplotlib
     ds = _open(ds)
-    lam = _lambda1(ds)
+    lam = lambda1(ds)
     norm = chaos_norm(lam.values)
     cmap = matplotlib.colormaps["RdBu_r"].with_extremes(bad="0.75")
     fig, axes, swept, branches = _map_axes(ds)

@@ -96,15 +96,13 @@ def slice_atlas(ds, items):
     import numpy as np
 
     from ..render import swept_dims
+    from .point import _pairs
     pairs = {}
-    for item in (i for text in items for i in text.split(",") if i.strip()):
-        name, eq, value = item.partition("=")
+    for name, value in _pairs([i for text in items for i in text.split(",") if i.strip()], "--sel").items():
         try:
-            pairs[name.strip()] = float(value)
+            pairs[name] = float(value)
         except ValueError:
-            raise InputError("--sel", f"expected NAME=VALUE with a number, got {item!r}", "NAME=VALUE") from None
-        if not eq:
-            raise InputError("--sel", f"expected NAME=VALUE, got {item!r}", "NAME=VALUE")
+            raise InputError("--sel", f"expected NAME=VALUE with a number, got {name}={value}", "NAME=VALUE") from None
     if not pairs:
         return ds
     swept = swept_dims(ds)

@@ -160,7 +160,7 @@ class Explorer:
         v = self.view(_one(q, "atlas"))
         branch = _one(q, "branch", None)
         out = {}
-        for name in v.meta()["layers"]:
+        for name in v.layers:
             values, key = v.layer(name, branch)
             out[name] = {"shape": list(values.shape), "data": _b64(values), "key": key}
         se = v.stderr(branch)

@@ -25,8 +25,8 @@ from ..compare import AGREEMENT, agreement
 from ..errors import InputError
 from ..regimes import REGIMES
 from ..attractors import basins_dataset
-from ..render import (REGIME_COLOURS, attractor_colours, attractor_label, chaos_norm, fixed_params, poincare_pair,
-                      state_dims, swept_dims)
+from ..render import (REGIME_COLOURS, attractor_colours, attractor_label, chaos_norm, fixed_params, lambda1,
+                      poincare_pair, state_dims, swept_dims)
 from ..scene import MAX_AXIS_POINTS, Scene
 
 LAYERS = ("lambda1", "regime", "period", "status", "basin")
@@ -101,13 +101,18 @@ class AtlasView:
         return {
             "key": self.key, "label": self.label, "title": self.scene.title, "scene": self.scene.name,
             "system": self.scene.system.name, "model": model_name(self.ds), "swept": swept,
-            "branches": self.branches, "layers": [n for n in LAYERS if self._has(n)],
+            "branches": self.branches, "layers": self.layers,
             "fixed": {k: _finite(v) for k, v in fixed_params(self.ds, exclude=self.swept).items()
                       if not (k == "eps" and self.scene.system.exact)},     # dry friction ignores eps
             "state_names": names, "section": section, "poincare_pair": list(pair),
             "has_poincare": "poincare" in self.ds, "n_cells": int(np.prod(self.shape)) * max(1, len(self.branches)),
             "mode": self.scene.mode,
         }
+
+    @property
+    def layers(self):
+        """The layers this atlas has, in ``LAYERS`` order."""
+        return [n for n in LAYERS if self._has(n)]
 
     def _has(self, name):
         if name == "basin":         # a basin map: two swept initial states and their section sets
@@ -122,8 +127,7 @@ class AtlasView:
         there is no value, and its colour key (``kind`` "diverging" with vmin, vmax and the colours,
         or "categories" with a name and colour per code)."""
         if name not in LAYERS or not self._has(name):
-            raise InputError("layer", f"unknown or absent layer {name!r}",
-                             ", ".join(n for n in LAYERS if self._has(n)))
+            raise InputError("layer", f"unknown or absent layer {name!r}", ", ".join(self.layers))
         branch = self._branch(branch)
         cache = (name, branch)
         if cache not in self._layers:
@@ -141,8 +145,7 @@ class AtlasView:
     def _compute_layer(self, name, branch):
         ds = self.ds
         if name == "lambda1":
-            lam = ds["lambda_max"] if "lambda_max" in ds else ds["spectrum"].isel(exponent=0)
-            v = self._grid(lam, branch).astype(np.float32)
+            v = self._grid(lambda1(ds), branch).astype(np.float32)
             norm = chaos_norm(v)
             return v, {"kind": "diverging", "vmin": float(norm.vmin), "vmax": float(norm.vmax), "vcenter": 0.0,
                        "colours": diverging_lut(), "label": "lambda1"}
